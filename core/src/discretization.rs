@@ -1,1 +1,219 @@
-//! PLACEHOLDER: being written.
+//! Discretisation from a background mesh (section 2 of the paper): nodes at the mesh vertices,
+//! one material point at the centroid of every cell carrying the cell's area as its volume
+//! (plane strain, per unit thickness \[m^3/m\]) and `rho * V` as its mass; F-bar patches (eq. 11)
+//! as blocks of cells. Generators for rectangles and for Cook's tapered panel.
+
+use crate::Vec2;
+
+/// Cell shape of a background mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CellKind {
+    /// Three-node triangles (each quad of the structured grid split in two, diagonals alternating).
+    Tri,
+    /// Four-node quadrilaterals.
+    Quad,
+}
+
+/// A background mesh: vertices, cells (counter-clockwise), and the F-bar patch of every cell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Mesh {
+    /// Vertex positions in the reference configuration \[m\].
+    pub vertices: Vec<Vec2>,
+    /// Cells as vertex indices, counter-clockwise; triangles repeat no vertex and use `len == 3`.
+    pub cells: Vec<Vec<u32>>,
+    /// F-bar patch index of every cell (eq. 11).
+    pub patch: Vec<u32>,
+    /// Number of patches.
+    pub n_patches: usize,
+}
+
+/// Signed area of a polygon given by `idx` into `x` (shoelace formula) \[m^2\].
+pub fn polygon_area(x: &[Vec2], idx: &[u32]) -> f64 {
+    let n = idx.len();
+    let mut a = 0.0;
+    for i in 0..n {
+        let p = x[idx[i] as usize];
+        let q = x[idx[(i + 1) % n] as usize];
+        a += p.x * q.y - q.x * p.y;
+    }
+    0.5 * a
+}
+
+/// Area centroid of a polygon \[m\].
+pub fn polygon_centroid(x: &[Vec2], idx: &[u32]) -> Vec2 {
+    let n = idx.len();
+    let mut c = Vec2::zeros();
+    let mut a = 0.0;
+    for i in 0..n {
+        let p = x[idx[i] as usize];
+        let q = x[idx[(i + 1) % n] as usize];
+        let w = p.x * q.y - q.x * p.y;
+        a += w;
+        c += (p + q) * w;
+    }
+    c / (3.0 * a)
+}
+
+/// Characteristic length of a cell for the stable time step \[m\]: the smallest altitude of a
+/// triangle (`2A / longest edge`), and `A / longest edge` for a quadrilateral (the short side of
+/// a rectangle).
+pub fn cell_length(x: &[Vec2], idx: &[u32]) -> f64 {
+    let n = idx.len();
+    let mut longest: f64 = 0.0;
+    for i in 0..n {
+        let p = x[idx[i] as usize];
+        let q = x[idx[(i + 1) % n] as usize];
+        longest = longest.max((q - p).norm());
+    }
+    let a = polygon_area(x, idx);
+    if n == 3 {
+        2.0 * a / longest
+    } else {
+        a / longest
+    }
+}
+
+impl Mesh {
+    /// A structured mesh of the quadrilateral with corners `p00, p10, p11, p01` (counter-clockwise),
+    /// bilinearly mapped, `nx` by `ny` divisions. `patch` cells per side make one F-bar patch
+    /// (1 = no averaging).
+    pub fn mapped_quad(corners: [Vec2; 4], nx: usize, ny: usize, kind: CellKind, patch: usize) -> Mesh {
+        let nx = nx.max(1);
+        let ny = ny.max(1);
+        let patch = patch.max(1);
+        let [p00, p10, p11, p01] = corners;
+        let mut vertices = Vec::with_capacity((nx + 1) * (ny + 1));
+        for j in 0..=ny {
+            let t = j as f64 / ny as f64;
+            for i in 0..=nx {
+                let s = i as f64 / nx as f64;
+                vertices.push(
+                    p00 * ((1.0 - s) * (1.0 - t)) + p10 * (s * (1.0 - t)) + p11 * (s * t) + p01 * ((1.0 - s) * t),
+                );
+            }
+        }
+        let id = |i: usize, j: usize| (j * (nx + 1) + i) as u32;
+        let px = nx.div_ceil(patch);
+        let mut cells = Vec::new();
+        let mut patches = Vec::new();
+        for j in 0..ny {
+            for i in 0..nx {
+                let pid = ((j / patch) * px + i / patch) as u32;
+                let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                match kind {
+                    CellKind::Quad => {
+                        cells.push(vec![a, b, c, d]);
+                        patches.push(pid);
+                    }
+                    CellKind::Tri => {
+                        if (i + j) % 2 == 0 {
+                            cells.push(vec![a, b, c]);
+                            cells.push(vec![a, c, d]);
+                        } else {
+                            cells.push(vec![a, b, d]);
+                            cells.push(vec![b, c, d]);
+                        }
+                        patches.push(pid);
+                        patches.push(pid);
+                    }
+                }
+            }
+        }
+        let n_patches = px * ny.div_ceil(patch);
+        Mesh { vertices, cells, patch: patches, n_patches }
+    }
+
+    /// A rectangle `[x0, x0 + width] x [y0, y0 + height]` \[m\].
+    pub fn rectangle(
+        origin: Vec2,
+        width: f64,
+        height: f64,
+        nx: usize,
+        ny: usize,
+        kind: CellKind,
+        patch: usize,
+    ) -> Mesh {
+        let c = [
+            origin,
+            origin + Vec2::new(width, 0.0),
+            origin + Vec2::new(width, height),
+            origin + Vec2::new(0.0, height),
+        ];
+        Self::mapped_quad(c, nx, ny, kind, patch)
+    }
+
+    /// Cook's tapered panel: corners (0,0), (48,44), (48,60), (0,44) mm, `n` divisions per side.
+    pub fn cook(n: usize, kind: CellKind, patch: usize) -> Mesh {
+        let mm = 1e-3;
+        let c = [
+            Vec2::new(0.0, 0.0),
+            Vec2::new(48.0 * mm, 44.0 * mm),
+            Vec2::new(48.0 * mm, 60.0 * mm),
+            Vec2::new(0.0, 44.0 * mm),
+        ];
+        Self::mapped_quad(c, n, n, kind, patch)
+    }
+
+    /// Boundary edges (edges that belong to one cell only), each as `[a, b]` in the cell's
+    /// counter-clockwise order, sorted for determinism.
+    pub fn boundary_edges(&self) -> Vec<[u32; 2]> {
+        use std::collections::HashMap;
+        let mut count: HashMap<(u32, u32), (usize, [u32; 2])> = HashMap::new();
+        for c in &self.cells {
+            for i in 0..c.len() {
+                let (a, b) = (c[i], c[(i + 1) % c.len()]);
+                let key = (a.min(b), a.max(b));
+                count.entry(key).or_insert((0, [a, b])).0 += 1;
+            }
+        }
+        let mut e: Vec<[u32; 2]> = count.into_values().filter(|(n, _)| *n == 1).map(|(_, e)| e).collect();
+        e.sort_unstable();
+        e
+    }
+
+    /// Pairs of cells that share an edge (for neighbour statistics such as the checkerboard measure).
+    pub fn cell_adjacency(&self) -> Vec<[u32; 2]> {
+        use std::collections::HashMap;
+        let mut owner: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut pairs = Vec::new();
+        for (ci, c) in self.cells.iter().enumerate() {
+            for i in 0..c.len() {
+                let (a, b) = (c[i], c[(i + 1) % c.len()]);
+                let key = (a.min(b), a.max(b));
+                if let Some(o) = owner.insert(key, ci as u32) {
+                    pairs.push([o, ci as u32]);
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rectangle_areas_add_up() {
+        for kind in [CellKind::Quad, CellKind::Tri] {
+            let m = Mesh::rectangle(Vec2::new(1.0, -2.0), 3.0, 2.0, 6, 4, kind, 2);
+            let a: f64 = m.cells.iter().map(|c| polygon_area(&m.vertices, c)).sum();
+            assert!((a - 6.0).abs() < 1e-12);
+            assert!(m.cells.iter().all(|c| polygon_area(&m.vertices, c) > 0.0));
+            assert_eq!(m.n_patches, 3 * 2);
+            assert_eq!(m.boundary_edges().len(), 2 * (6 + 4));
+        }
+    }
+
+    #[test]
+    fn cook_area() {
+        // Trapezoid: (44 + 16)/2 * 48 mm^2.
+        let m = Mesh::cook(8, CellKind::Quad, 2);
+        let a: f64 = m.cells.iter().map(|c| polygon_area(&m.vertices, c)).sum();
+        assert!((a - 30.0 * 48.0 * 1e-6).abs() < 1e-15);
+        let c = polygon_centroid(&m.vertices, &m.cells[0]);
+        assert!(c.x > 0.0 && c.y > 0.0);
+    }
+}

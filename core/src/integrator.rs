@@ -1,1 +1,847 @@
-//! PLACEHOLDER: being written.
+//! The explicit OTM step: Newmark central difference (eq. 16, Algorithm 2 of the paper).
+//!
+//! [`Model::step`] reads like Algorithm 2:
+//! 1. explicit Newmark predictor (gamma = 1/2) on the nodes, prescribed motion imposed directly;
+//! 2. material points move through `N_a(x_p^k)`;
+//! 3. incremental deformation gradient from `grad N_a(x_p^k)`, `F_{k+1} = dF F_k`;
+//! 4. F-bar over the patches (eq. 11-13), where enabled;
+//! 5. stretches: eigenvalues of `C` relative to the last remap;
+//! 6. remapping where a stretch passed the tolerance (new neighbours, `beta` shrinks), and the
+//!    LME functions recomputed at `x_p^{k+1}` for every point;
+//! 7. density `rho = M / V` and the lumped nodal mass `m_a = sum_p m_p N_a(x_p)`;
+//! 8. constitutive update;
+//! 9. internal and external forces, accelerations `a = M^-1 (f_ext - f_int)` (with optional
+//!    mass-proportional damping for quasi-static problems);
+//! 10. Newmark corrector.
+//!
+//! The stable step follows from the p-wave speed and the current cell size of every point, with a
+//! safety factor, recomputed every step as the body deforms. A step that produces an inverted
+//! volume, a non-finite value or an energy imbalance stops with a [`StepError`] that says where
+//! and when.
+
+use crate::boundary::{PrescribedMotion, Traction};
+use crate::discretization::{cell_length, Mesh};
+use crate::fbar::{self, Kinematics};
+use crate::lme::{self, LmeError, LmeParams, LmePath};
+use crate::material::{Material, MaterialError, MaterialModel, PlasticHistory, UpdateInput};
+use crate::neighbors::{support_radius, CellGrid};
+use crate::{Mat3, Vec2};
+use rayon::prelude::*;
+use thiserror::Error;
+
+/// Solver settings; every field documents its unit and default.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// Locality `gamma*` of the LME functions, `beta = gamma* / h^2` (eq. 6). Default 1.8.
+    pub gamma: f64,
+    /// The support is cut where `exp(-beta r^2)` falls below this. Default 1e-6.
+    pub support_tolerance: f64,
+    /// Newton / Nelder-Mead parameters of the LME evaluation.
+    pub lme: LmeParams,
+    /// F-bar over patches (eq. 11-13). Default on.
+    pub fbar: bool,
+    /// Remapping (Algorithm 2 step 6). Default on.
+    pub remap: bool,
+    /// Remap a point when a principal stretch relative to the last remap leaves
+    /// `[1 - tol, 1 + tol]`. Default 0.2.
+    pub remap_tolerance: f64,
+    /// Safety factor on the stable step (Courant number). Default 0.5.
+    pub cfl: f64,
+    /// A fixed time step \[s\] instead of the stable one (for studies; the solver warns nobody).
+    pub dt_fixed: Option<f64>,
+    /// Mass-proportional damping coefficient alpha \[1/s\]: `a -= alpha v`. Default 0.
+    pub damping: f64,
+    /// Gravity \[m/s^2\]. Default 0.
+    pub gravity: Vec2,
+    /// Stop when `|E_kin + W_int + W_damp - W_ext - E_kin0|` exceeds this fraction of the largest
+    /// of those energies. Default 0.25.
+    pub energy_tolerance: f64,
+    /// Stop when the stable step falls below this fraction of the stable step at the start
+    /// (a collapsing step means a collapsing cell: extreme distortion or a spurious mode).
+    /// Default 1e-3.
+    pub dt_collapse: f64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            gamma: 1.8,
+            support_tolerance: 1e-6,
+            lme: LmeParams::default(),
+            fbar: true,
+            remap: true,
+            remap_tolerance: 0.2,
+            cfl: 0.5,
+            dt_fixed: None,
+            damping: 0.0,
+            gravity: Vec2::zeros(),
+            energy_tolerance: 0.25,
+            dt_collapse: 1e-3,
+        }
+    }
+}
+
+/// Why a step stopped. Every variant names the step and the time.
+#[derive(Debug, Clone, Error, PartialEq)]
+pub enum StepError {
+    #[error("step {step} (t = {time:.6e} s): inverted or degenerate volume at material point {point} (det F = {det_f:.3e}) at ({x:.4e}, {y:.4e}) m; time step {dt:.3e} s, stable estimate {dt_stable:.3e} s")]
+    InvertedVolume { step: u64, time: f64, point: usize, det_f: f64, x: f64, y: f64, dt: f64, dt_stable: f64 },
+    #[error("step {step} (t = {time:.6e} s): non-finite {what} at index {index}; time step {dt:.3e} s, stable estimate {dt_stable:.3e} s")]
+    NonFinite { step: u64, time: f64, what: &'static str, index: usize, dt: f64, dt_stable: f64 },
+    #[error("step {step} (t = {time:.6e} s): energy balance violated (imbalance {imbalance:.3e} J/m against {scale:.3e} J/m): the solution is blowing up; time step {dt:.3e} s, stable estimate {dt_stable:.3e} s")]
+    EnergyGrowth { step: u64, time: f64, imbalance: f64, scale: f64, dt: f64, dt_stable: f64 },
+    #[error("step {step} (t = {time:.6e} s): material point {point}: {source}")]
+    Lme { step: u64, time: f64, point: usize, source: LmeError },
+    #[error("step {step} (t = {time:.6e} s): material point {point}: {source}")]
+    Material { step: u64, time: f64, point: usize, source: MaterialError },
+    #[error("step {step} (t = {time:.6e} s): node {node} has no mass (no material point in its support)")]
+    MasslessNode { step: u64, time: f64, node: usize },
+    #[error("step {step} (t = {time:.6e} s): the stable time step collapsed to {dt_stable:.3e} s from {dt_initial:.3e} s at the start: a cell is collapsing (extreme distortion or a spurious mode)")]
+    StepCollapse { step: u64, time: f64, dt_stable: f64, dt_initial: f64 },
+    #[error("invalid time step {dt:e} s: must be finite and > 0")]
+    InvalidTimeStep { dt: f64 },
+}
+
+/// Nodal state, struct-of-arrays.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Nodes {
+    /// Reference positions \[m\].
+    pub x0: Vec<Vec2>,
+    /// Current positions \[m\].
+    pub x: Vec<Vec2>,
+    /// Velocities \[m/s\].
+    pub v: Vec<Vec2>,
+    /// Accelerations \[m/s^2\].
+    pub a: Vec<Vec2>,
+    /// Lumped mass \[kg/m\].
+    pub mass: Vec<f64>,
+    /// Internal forces \[N/m\].
+    pub f_int: Vec<Vec2>,
+    /// External forces (tractions, gravity) \[N/m\].
+    pub f_ext: Vec<Vec2>,
+    /// Force the supports apply to the body on prescribed components, `m a + f_int - f_ext` \[N/m\].
+    pub reaction: Vec<Vec2>,
+    /// Displacement increment of the last step \[m\].
+    pub du: Vec<Vec2>,
+    /// Body of every node; points see only nodes of their own body.
+    pub body: Vec<u16>,
+    /// Prescribed components.
+    pub prescribed: Vec<[bool; 2]>,
+}
+
+/// LME data of one material point.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Shape {
+    /// Neighbour nodes.
+    pub ids: Vec<u32>,
+    /// `N_a(x_p)`.
+    pub n: Vec<f64>,
+    /// `grad N_a(x_p)` \[1/m\].
+    pub grad: Vec<Vec2>,
+    /// Lagrange multiplier (warm start) \[1/m\].
+    pub lambda: Vec2,
+    /// Locality `beta` \[1/m^2\].
+    pub beta: f64,
+}
+
+/// Material point state, struct-of-arrays.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Points {
+    /// Reference positions \[m\].
+    pub x0: Vec<Vec2>,
+    /// Current positions \[m\].
+    pub x: Vec<Vec2>,
+    /// Reference volume (area per unit thickness) \[m^3/m\].
+    pub vol0: Vec<f64>,
+    /// Current volume `J V0` \[m^3/m\].
+    pub vol: Vec<f64>,
+    /// Mass (constant) \[kg/m\].
+    pub mass: Vec<f64>,
+    /// Deformation gradient (not projected).
+    pub f: Vec<Mat3>,
+    /// Deformation gradient at the last remap.
+    pub f_remap: Vec<Mat3>,
+    /// Cauchy stress \[Pa\].
+    pub stress: Vec<Mat3>,
+    /// F-bar patch.
+    pub patch: Vec<u32>,
+    /// Index into [`Model::materials`].
+    pub material: Vec<u16>,
+    /// Body.
+    pub body: Vec<u16>,
+    /// LME data.
+    pub shape: Vec<Shape>,
+    /// Plastic history; empty when no material of the scene has one.
+    pub hist: Vec<PlasticHistory>,
+    /// Nodal spacing at the reference configuration \[m\].
+    pub h0: Vec<f64>,
+    /// Number of remaps of each point.
+    pub remaps: Vec<u32>,
+}
+
+/// Energies per unit thickness \[J/m\], accumulated over the run.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Energies {
+    /// Kinetic energy now.
+    pub kinetic: f64,
+    /// Kinetic energy at the start.
+    pub kinetic0: f64,
+    /// Work of the internal forces (stored plus dissipated).
+    pub internal: f64,
+    /// Work of external forces and of the supports on prescribed components.
+    pub external: f64,
+    /// Energy taken out by the damping.
+    pub damping: f64,
+}
+
+impl Energies {
+    /// `E_kin + W_int + W_damp - W_ext - E_kin0`, zero for an exact integration.
+    pub fn imbalance(&self) -> f64 {
+        self.kinetic + self.internal + self.damping - self.external - self.kinetic0
+    }
+    /// Kinetic over internal energy: small for a quasi-static result.
+    pub fn kinetic_to_internal(&self) -> f64 {
+        if self.internal.abs() > 0.0 {
+            self.kinetic / self.internal.abs()
+        } else if self.kinetic > 0.0 {
+            f64::INFINITY
+        } else {
+            0.0
+        }
+    }
+}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepReport {
+    /// Time step taken \[s\].
+    pub dt: f64,
+    /// Stable step estimate at the start of the step \[s\].
+    pub dt_stable: f64,
+    /// Points remapped in this step.
+    pub remapped: usize,
+    /// LME evaluations that needed the Nelder-Mead fallback.
+    pub nelder_mead: usize,
+}
+
+/// The discrete model: nodes, material points, materials, loads, settings and the clock.
+#[derive(Debug, Clone)]
+pub struct Model {
+    pub nodes: Nodes,
+    pub points: Points,
+    /// The background mesh (topology for the cell sizes and neighbour statistics).
+    pub mesh: Mesh,
+    pub materials: Vec<MaterialModel>,
+    pub prescribed: Vec<PrescribedMotion>,
+    pub tractions: Vec<Traction>,
+    pub settings: Settings,
+    /// Time \[s\].
+    pub time: f64,
+    /// Steps taken.
+    pub step: u64,
+    pub energies: Energies,
+    /// Report of the last step.
+    pub last: StepReport,
+    /// Stable step at the start \[s\].
+    pub dt_initial: f64,
+    kinematics: Kinematics,
+    grid: CellGrid,
+    jbar: Vec<f64>,
+    vpatch: Vec<f64>,
+    jac: Vec<f64>,
+    remap_flag: Vec<bool>,
+    v_pred: Vec<Vec2>,
+    f_int_prev: Vec<Vec2>,
+    f_ext_prev: Vec<Vec2>,
+    reaction_prev: Vec<Vec2>,
+    m_prev: Vec<f64>,
+}
+
+/// Nodal spacing of a cell for `beta = gamma / h^2`: the mean edge length \[m\].
+fn cell_spacing(x: &[Vec2], idx: &[u32]) -> f64 {
+    let n = idx.len();
+    (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64
+}
+
+impl Model {
+    /// Build a model of one or more bodies from a mesh. `cell_material[c]` and `cell_body[c]` give
+    /// the material index and body of every cell; `density[m]` the density of material `m`
+    /// \[kg/m^3\]. Nodes take the body of the cells around them.
+    pub fn new(
+        mesh: Mesh,
+        materials: Vec<MaterialModel>,
+        density: &[f64],
+        cell_material: Vec<u16>,
+        cell_body: Vec<u16>,
+        settings: Settings,
+    ) -> Result<Self, StepError> {
+        let nn = mesh.vertices.len();
+        let np = mesh.cells.len();
+        let mut nodes = Nodes {
+            x0: mesh.vertices.clone(),
+            x: mesh.vertices.clone(),
+            v: vec![Vec2::zeros(); nn],
+            a: vec![Vec2::zeros(); nn],
+            mass: vec![0.0; nn],
+            f_int: vec![Vec2::zeros(); nn],
+            f_ext: vec![Vec2::zeros(); nn],
+            reaction: vec![Vec2::zeros(); nn],
+            du: vec![Vec2::zeros(); nn],
+            body: vec![0; nn],
+            prescribed: vec![[false; 2]; nn],
+        };
+        for (c, cell) in mesh.cells.iter().enumerate() {
+            for &a in cell {
+                nodes.body[a as usize] = cell_body[c];
+            }
+        }
+        let mut points = Points::default();
+        for (c, cell) in mesh.cells.iter().enumerate() {
+            let area = crate::discretization::polygon_area(&mesh.vertices, cell);
+            let xc = crate::discretization::polygon_centroid(&mesh.vertices, cell);
+            let h = cell_spacing(&mesh.vertices, cell);
+            points.x0.push(xc);
+            points.x.push(xc);
+            points.vol0.push(area);
+            points.vol.push(area);
+            points.mass.push(area * density[cell_material[c] as usize]);
+            points.f.push(Mat3::identity());
+            points.f_remap.push(Mat3::identity());
+            points.stress.push(Mat3::zeros());
+            points.material.push(cell_material[c]);
+            points.body.push(cell_body[c]);
+            points.h0.push(h);
+            points.remaps.push(0);
+            points.shape.push(Shape { beta: settings.gamma / (h * h), ..Default::default() });
+        }
+        points.patch = mesh.patch.clone();
+        if materials.iter().any(|m| m.has_history()) {
+            points.hist = vec![PlasticHistory::default(); np];
+        }
+        let kinematics = Kinematics::PlaneStrain;
+        let n_patches = mesh.n_patches;
+        let mut model = Model {
+            nodes,
+            points,
+            mesh,
+            materials,
+            prescribed: Vec::new(),
+            tractions: Vec::new(),
+            settings,
+            time: 0.0,
+            step: 0,
+            energies: Energies::default(),
+            last: StepReport::default(),
+            dt_initial: 0.0,
+            kinematics,
+            grid: CellGrid::default(),
+            jbar: vec![1.0; n_patches],
+            vpatch: vec![0.0; n_patches],
+            jac: vec![1.0; np],
+            remap_flag: vec![true; np],
+            v_pred: vec![Vec2::zeros(); nn],
+            f_int_prev: vec![Vec2::zeros(); nn],
+            f_ext_prev: vec![Vec2::zeros(); nn],
+            reaction_prev: vec![Vec2::zeros(); nn],
+            m_prev: vec![0.0; nn],
+        };
+        model.shape_functions(true)?;
+        Ok(model)
+    }
+
+    /// Add a prescribed motion (marks its nodes' component as prescribed).
+    pub fn add_prescribed(&mut self, p: PrescribedMotion) {
+        for &a in &p.nodes {
+            self.nodes.prescribed[a as usize][p.component] = true;
+        }
+        self.prescribed.push(p);
+    }
+
+    /// Finish the set-up: impose the prescribed motion at t = 0, lump the mass, compute the forces
+    /// and the initial accelerations, and record the initial kinetic energy. Call once after the
+    /// loads and initial velocities are set.
+    pub fn initialize(&mut self) -> Result<(), StepError> {
+        let t = self.time;
+        for p in &self.prescribed {
+            let (u, v, _) = p.at(t);
+            for &a in &p.nodes {
+                let a = a as usize;
+                self.nodes.x[a][p.component] = self.nodes.x0[a][p.component] + u;
+                self.nodes.v[a][p.component] = v;
+            }
+        }
+        self.lump_mass()?;
+        self.forces();
+        self.accelerations(None);
+        for a in 0..self.nodes.x.len() {
+            self.v_pred[a] = self.nodes.v[a];
+        }
+        self.update_reaction();
+        self.f_int_prev.copy_from_slice(&self.nodes.f_int);
+        self.f_ext_prev.copy_from_slice(&self.nodes.f_ext);
+        self.reaction_prev.copy_from_slice(&self.nodes.reaction);
+        self.energies.kinetic = self.kinetic_energy();
+        self.energies.kinetic0 = self.energies.kinetic;
+        self.dt_initial = self.stable_dt();
+        Ok(())
+    }
+
+    /// Stable time step \[s\]: `cfl * min_p h_p / c_p` with the current cell size `h_p` of every
+    /// point's background cell and the p-wave speed `c_p = sqrt(M(J) / rho)` at its current density.
+    pub fn stable_dt(&self) -> f64 {
+        let x = &self.nodes.x;
+        let pts = &self.points;
+        let dt = (0..pts.x.len())
+            .into_par_iter()
+            .map(|p| {
+                let h = cell_length(x, &self.mesh.cells[p]);
+                let j = pts.vol[p] / pts.vol0[p];
+                let rho = pts.mass[p] / pts.vol[p];
+                let m = self.materials[pts.material[p] as usize].p_wave_modulus(j);
+                let c = (m / rho).sqrt();
+                if h > 0.0 {
+                    h / c
+                } else {
+                    0.0
+                }
+            })
+            .reduce(|| f64::INFINITY, f64::min);
+        self.settings.cfl * dt
+    }
+
+    fn kinetic_energy(&self) -> f64 {
+        self.nodes.mass.iter().zip(&self.nodes.v).map(|(m, v)| 0.5 * m * v.norm_squared()).sum()
+    }
+
+    /// Recompute neighbours (where flagged, or everywhere when `all`) and the LME functions at
+    /// the current point positions (Algorithm 2 steps 6.1-6.2). Returns the number of remapped
+    /// points and of Nelder-Mead rescues.
+    fn shape_functions(&mut self, all: bool) -> Result<(usize, usize), StepError> {
+        let any_remap = all || self.remap_flag.iter().any(|&r| r);
+        if any_remap {
+            let cell = self
+                .points
+                .shape
+                .iter()
+                .map(|s| support_radius(s.beta, self.settings.support_tolerance))
+                .fold(0.0, f64::max);
+            self.grid.rebuild(&self.nodes.x, cell);
+        }
+        let settings = &self.settings;
+        let nodes = &self.nodes;
+        let grid = &self.grid;
+        let (step, time) = (self.step, self.time);
+        let pts = &mut self.points;
+        let flags = &self.remap_flag;
+        let results: Vec<Result<(bool, bool), StepError>> = (
+            pts.shape.par_iter_mut(),
+            pts.x.par_iter(),
+            pts.body.par_iter(),
+            pts.f.par_iter(),
+            pts.f_remap.par_iter_mut(),
+            pts.remaps.par_iter_mut(),
+            flags.par_iter(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(p, (shape, &x, &body, f, f_remap, remaps, &flag))| {
+                let remap = all || flag;
+                if remap {
+                    if !all {
+                        // beta shrinks with the largest stretch since the last remap (step 6.1.1).
+                        let rel = f * f_remap.try_inverse().unwrap_or_else(Mat3::identity);
+                        let c = rel.fixed_view::<2, 2>(0, 0).transpose() * rel.fixed_view::<2, 2>(0, 0);
+                        let lmax = c.symmetric_eigenvalues().max();
+                        if lmax > 1.0 {
+                            shape.beta /= lmax;
+                        }
+                        *remaps += 1;
+                    }
+                    *f_remap = *f;
+                    let r = support_radius(shape.beta, settings.support_tolerance);
+                    grid.query(&nodes.x, x, r, &mut shape.ids);
+                    shape.ids.retain(|&a| nodes.body[a as usize] == body);
+                    shape.n.resize(shape.ids.len(), 0.0);
+                    shape.grad.resize(shape.ids.len(), Vec2::zeros());
+                }
+                let rep = lme::evaluate(
+                    x,
+                    &nodes.x,
+                    &shape.ids,
+                    shape.beta,
+                    &mut shape.lambda,
+                    &settings.lme,
+                    &mut shape.n,
+                    &mut shape.grad,
+                )
+                .map_err(|source| StepError::Lme { step, time, point: p, source })?;
+                Ok((remap && !all, rep.path == LmePath::NelderMead))
+            })
+            .collect();
+        let mut remapped = 0;
+        let mut nm = 0;
+        for r in results {
+            let (a, b) = r?;
+            remapped += a as usize;
+            nm += b as usize;
+        }
+        Ok((remapped, nm))
+    }
+
+    /// Lumped nodal mass `m_a = sum_p m_p N_a(x_p)` (Algorithm 2 step 7).
+    fn lump_mass(&mut self) -> Result<(), StepError> {
+        let m = &mut self.nodes.mass;
+        m.iter_mut().for_each(|v| *v = 0.0);
+        for (s, &mp) in self.points.shape.iter().zip(&self.points.mass) {
+            for (&a, &n) in s.ids.iter().zip(&s.n) {
+                m[a as usize] += mp * n;
+            }
+        }
+        // A node far from every point (possible only after extreme distortion) gets no mass.
+        let tiny = 1e-12 * self.points.mass.iter().cloned().fold(0.0, f64::max);
+        if let Some(a) = m.iter().position(|&v| v <= tiny) {
+            return Err(StepError::MasslessNode { step: self.step, time: self.time, node: a });
+        }
+        Ok(())
+    }
+
+    /// Internal forces `f_a = sum_p v_p sigma_p grad N_a(x_p)` and external forces (tractions at
+    /// the current time, gravity `sum_p m_p g N_a`).
+    fn forces(&mut self) {
+        let fi = &mut self.nodes.f_int;
+        fi.iter_mut().for_each(|v| *v = Vec2::zeros());
+        let fe = &mut self.nodes.f_ext;
+        fe.iter_mut().for_each(|v| *v = Vec2::zeros());
+        let g = self.settings.gravity;
+        let has_g = g.norm_squared() > 0.0;
+        for p in 0..self.points.x.len() {
+            let s = &self.points.shape[p];
+            let sig = &self.points.stress[p];
+            let v = self.points.vol[p];
+            let (sxx, sxy, syy) = (sig[(0, 0)] * v, sig[(0, 1)] * v, sig[(1, 1)] * v);
+            let syx = sig[(1, 0)] * v;
+            for (&a, gr) in s.ids.iter().zip(&s.grad) {
+                let f = &mut fi[a as usize];
+                f.x += sxx * gr.x + sxy * gr.y;
+                f.y += syx * gr.x + syy * gr.y;
+            }
+            if has_g {
+                let mp = self.points.mass[p];
+                for (&a, &n) in s.ids.iter().zip(&s.n) {
+                    fe[a as usize] += g * (mp * n);
+                }
+            }
+        }
+        for t in &self.tractions {
+            t.add_forces(&self.nodes.x0, self.time, fe);
+        }
+    }
+
+    /// `a = M^-1 (f_ext - f_int) - alpha v_pred` on free components; prescribed components take the
+    /// prescribed acceleration. `v_pred` is the predicted velocity (None at start: use `v`).
+    fn accelerations(&mut self, v_pred: Option<&[Vec2]>) {
+        let alpha = self.settings.damping;
+        let n = &mut self.nodes;
+        for a in 0..n.x.len() {
+            let v = v_pred.map_or(n.v[a], |vp| vp[a]);
+            n.a[a] = (n.f_ext[a] - n.f_int[a]) / n.mass[a] - v * alpha;
+        }
+        let t = self.time;
+        for p in &self.prescribed {
+            let (_, _, acc) = p.at(t);
+            for &a in &p.nodes {
+                n.a[a as usize][p.component] = acc;
+            }
+        }
+    }
+
+    fn update_reaction(&mut self) {
+        let n = &mut self.nodes;
+        for a in 0..n.x.len() {
+            let pr = n.prescribed[a];
+            let r = n.a[a] * n.mass[a] + n.f_int[a] - n.f_ext[a];
+            n.reaction[a] = Vec2::new(if pr[0] { r.x } else { 0.0 }, if pr[1] { r.y } else { 0.0 });
+        }
+    }
+
+    /// Advance by one explicit step (Algorithm 2).
+    pub fn step(&mut self) -> Result<StepReport, StepError> {
+        let dt_stable = self.stable_dt();
+        let dt = self.settings.dt_fixed.unwrap_or(dt_stable);
+        self.step_with(dt, dt_stable)
+    }
+
+    /// Advance by one explicit step of the given size \[s\] (at most the stable step, for callers
+    /// that sub-cycle to reach an exact time).
+    pub fn step_dt(&mut self, dt: f64) -> Result<StepReport, StepError> {
+        let dt_stable = self.stable_dt();
+        self.step_with(dt, dt_stable)
+    }
+
+    fn step_with(&mut self, dt: f64, dt_stable: f64) -> Result<StepReport, StepError> {
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::InvalidTimeStep { dt });
+        }
+        if dt_stable.is_nan() || dt_stable < self.settings.dt_collapse * self.dt_initial {
+            return Err(StepError::StepCollapse {
+                step: self.step + 1,
+                time: self.time,
+                dt_stable,
+                dt_initial: self.dt_initial,
+            });
+        }
+        let t1 = self.time + dt;
+        let step = self.step + 1;
+
+        // 1. Explicit Newmark predictor (gamma = 1/2).
+        {
+            let n = &mut self.nodes;
+            for a in 0..n.x.len() {
+                n.du[a] = n.v[a] * dt + n.a[a] * (0.5 * dt * dt);
+                self.v_pred[a] = n.v[a] + n.a[a] * (0.5 * dt);
+            }
+            for p in &self.prescribed {
+                let (u, v, _) = p.at(t1);
+                for &a in &p.nodes {
+                    let (a, c) = (a as usize, p.component);
+                    n.du[a][c] = n.x0[a][c] + u - n.x[a][c];
+                    self.v_pred[a][c] = v;
+                }
+            }
+            for a in 0..n.x.len() {
+                n.x[a] += n.du[a];
+            }
+        }
+
+        // 2.-3. Material points move with N_a(x_p^k); deformation gradient from grad N_a(x_p^k).
+        let du = &self.nodes.du;
+        let remap_tol = if self.settings.remap { self.settings.remap_tolerance } else { f64::INFINITY };
+        let bad: Option<(usize, f64)> = (
+            self.points.x.par_iter_mut(),
+            self.points.f.par_iter_mut(),
+            self.points.vol.par_iter_mut(),
+            self.points.vol0.par_iter(),
+            self.points.shape.par_iter(),
+            self.points.f_remap.par_iter(),
+            self.jac.par_iter_mut(),
+            self.remap_flag.par_iter_mut(),
+        )
+            .into_par_iter()
+            .enumerate()
+            .map(|(p, (x, f, vol, &vol0, s, f_remap, jac, flag))| {
+                let mut dx = Vec2::zeros();
+                let mut g = nalgebra::Matrix2::<f64>::zeros();
+                for ((&a, &n), gr) in s.ids.iter().zip(&s.n).zip(&s.grad) {
+                    let d = du[a as usize];
+                    dx += d * n;
+                    g += d * gr.transpose();
+                }
+                *x += dx;
+                let mut df = Mat3::identity();
+                df[(0, 0)] += g[(0, 0)];
+                df[(0, 1)] += g[(0, 1)];
+                df[(1, 0)] += g[(1, 0)];
+                df[(1, 1)] += g[(1, 1)];
+                *f = df * *f;
+                let j = f.determinant();
+                *jac = j;
+                *vol = j * vol0;
+                // 5. Stretches relative to the last remap.
+                *flag = false;
+                if remap_tol.is_finite() {
+                    if let Some(inv) = f_remap.try_inverse() {
+                        let rel = *f * inv;
+                        let r2 = rel.fixed_view::<2, 2>(0, 0);
+                        let c = r2.transpose() * r2;
+                        let ev = c.symmetric_eigenvalues();
+                        *flag = ev.iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
+                    }
+                }
+                if !(j.is_finite() && j > 0.0 && x.x.is_finite() && x.y.is_finite()) {
+                    Some((p, j))
+                } else {
+                    None
+                }
+            })
+            .filter_map(|r| r)
+            .min_by_key(|r| r.0);
+        if let Some((p, j)) = bad {
+            let x = self.points.x[p];
+            return Err(StepError::InvertedVolume {
+                step,
+                time: t1,
+                point: p,
+                det_f: j,
+                x: x.x,
+                y: x.y,
+                dt,
+                dt_stable,
+            });
+        }
+
+        // 4. F-bar: patch Jacobians (eq. 11-12).
+        if self.settings.fbar {
+            fbar::patch_jacobians(
+                &self.points.patch,
+                &self.points.vol,
+                &self.points.vol0,
+                &mut self.vpatch,
+                &mut self.jbar,
+            );
+        }
+
+        // 6. Remapping where flagged, and LME at the new positions for every point.
+        let old_time = self.time;
+        self.time = t1;
+        self.step = step;
+        let (remapped, nelder_mead) = match self.shape_functions(false) {
+            Ok(r) => r,
+            Err(e) => {
+                self.time = old_time;
+                self.step -= 1;
+                return Err(e);
+            }
+        };
+
+        // 8. Constitutive update with F-bar (eq. 13).
+        let fbar_on = self.settings.fbar;
+        let kin = self.kinematics;
+        let jbar = &self.jbar;
+        let materials = &self.materials;
+        let update = |p: usize, f: &Mat3, j: f64, patch: u32, mat: u16, hist: &mut PlasticHistory| {
+            let fb = if fbar_on { fbar::project(f, j, jbar[patch as usize], kin) } else { *f };
+            materials[mat as usize].update(&UpdateInput { f: fb, dt }, hist).map_err(|source| StepError::Material {
+                step,
+                time: t1,
+                point: p,
+                source,
+            })
+        };
+        let pts = &mut self.points;
+        let res: Result<(), StepError> = if pts.hist.is_empty() {
+            (
+                pts.stress.par_iter_mut(),
+                pts.f.par_iter(),
+                self.jac.par_iter(),
+                pts.patch.par_iter(),
+                pts.material.par_iter(),
+            )
+                .into_par_iter()
+                .enumerate()
+                .try_for_each(|(p, (s, f, &j, &patch, &mat))| {
+                    let mut h = PlasticHistory::default();
+                    *s = update(p, f, j, patch, mat, &mut h)?;
+                    Ok(())
+                })
+        } else {
+            (
+                pts.stress.par_iter_mut(),
+                pts.f.par_iter(),
+                self.jac.par_iter(),
+                pts.patch.par_iter(),
+                pts.material.par_iter(),
+                pts.hist.par_iter_mut(),
+            )
+                .into_par_iter()
+                .enumerate()
+                .try_for_each(|(p, (s, f, &j, &patch, &mat, h))| {
+                    *s = update(p, f, j, patch, mat, h)?;
+                    Ok(())
+                })
+        };
+        res?;
+
+        // 7. Lumped mass; 9. forces and accelerations; 10. corrector.
+        self.m_prev.copy_from_slice(&self.nodes.mass);
+        self.lump_mass()?;
+        self.forces();
+        let mut v_pred = std::mem::take(&mut self.v_pred);
+        // The lumped mass changes as the points move. Rescaling the velocity by sqrt(m_old/m_new)
+        // keeps the kinetic energy through the redistribution, so the energy balance is that of
+        // the forces alone (m dv/dt = f - dm/dt v / 2 is the energy-consistent form).
+        for a in 0..v_pred.len() {
+            let r = (self.m_prev[a] / self.nodes.mass[a]).sqrt();
+            for c in 0..2 {
+                if !self.nodes.prescribed[a][c] {
+                    v_pred[a][c] *= r;
+                }
+            }
+        }
+        self.accelerations(Some(&v_pred));
+        {
+            let n = &mut self.nodes;
+            for a in 0..n.x.len() {
+                n.v[a] = v_pred[a] + n.a[a] * (0.5 * dt);
+            }
+            for p in &self.prescribed {
+                let (_, v, _) = p.at(t1);
+                for &a in &p.nodes {
+                    n.v[a as usize][p.component] = v;
+                }
+            }
+        }
+        self.update_reaction();
+
+        // Energies: trapezoidal work of internal, external and support forces over du.
+        let n = &self.nodes;
+        let alpha = self.settings.damping;
+        let (mut w_int, mut w_ext, mut w_damp) = (0.0, 0.0, 0.0);
+        for a in 0..n.x.len() {
+            let d = n.du[a];
+            w_int += 0.5 * (n.f_int[a] + self.f_int_prev[a]).dot(&d);
+            w_ext += 0.5 * (n.f_ext[a] + self.f_ext_prev[a] + n.reaction[a] + self.reaction_prev[a]).dot(&d);
+            if alpha > 0.0 {
+                let free = Vec2::new(!n.prescribed[a][0] as u8 as f64, !n.prescribed[a][1] as u8 as f64);
+                w_damp += alpha * n.mass[a] * v_pred[a].component_mul(&free).dot(&d);
+            }
+        }
+        self.v_pred = v_pred;
+        self.energies.internal += w_int;
+        self.energies.external += w_ext;
+        self.energies.damping += w_damp;
+        self.energies.kinetic = self.kinetic_energy();
+        self.f_int_prev.copy_from_slice(&self.nodes.f_int);
+        self.f_ext_prev.copy_from_slice(&self.nodes.f_ext);
+        self.reaction_prev.copy_from_slice(&self.nodes.reaction);
+
+        // Stop on non-finite values or a blow-up.
+        if let Some(a) = self.nodes.v.iter().position(|v| !(v.x.is_finite() && v.y.is_finite())) {
+            return Err(StepError::NonFinite { step, time: t1, what: "nodal velocity", index: a, dt, dt_stable });
+        }
+        if let Some(p) = self.points.stress.iter().position(|s| !s.iter().all(|v| v.is_finite())) {
+            return Err(StepError::NonFinite { step, time: t1, what: "stress", index: p, dt, dt_stable });
+        }
+        let e = &self.energies;
+        let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs()).max(e.kinetic0);
+        let imbalance = e.imbalance();
+        if !imbalance.is_finite()
+            || (scale > 0.0 && imbalance.abs() > self.settings.energy_tolerance * scale && step > 20)
+        {
+            return Err(StepError::EnergyGrowth { step, time: t1, imbalance, scale, dt, dt_stable });
+        }
+
+        self.last = StepReport { dt, dt_stable, remapped, nelder_mead };
+        Ok(self.last)
+    }
+
+    /// Stored elastic energy `sum_p V0_p W(F_p)` \[J/m\] where the materials are hyperelastic
+    /// (F-bar projected where enabled); `None` if a material has no stored-energy function.
+    pub fn stored_energy(&self) -> Option<f64> {
+        let pts = &self.points;
+        let mut e = 0.0;
+        for p in 0..pts.x.len() {
+            let f = if self.settings.fbar {
+                fbar::project(&pts.f[p], self.jac[p], self.jbar[pts.patch[p] as usize], self.kinematics)
+            } else {
+                pts.f[p]
+            };
+            e += pts.vol0[p] * self.materials[pts.material[p] as usize].stored_energy(&f)?;
+        }
+        Some(e)
+    }
+
+    /// Mean pressure `p = -tr(sigma)/3` of every point \[Pa\], positive in compression.
+    pub fn pressure(&self) -> Vec<f64> {
+        self.points.stress.iter().map(|s| -s.trace() / 3.0).collect()
+    }
+}

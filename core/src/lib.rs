@@ -29,6 +29,7 @@ pub mod lme;
 pub mod material;
 pub mod neighbors;
 pub mod observe;
+pub mod run;
 pub mod scene;
 
 pub use error::OtmError;

@@ -1,1 +1,148 @@
-//! PLACEHOLDER: being written.
+//! Observers: quantities of interest of a run (displacements, reactions, energies, pressure
+//! smoothness) evaluated on a [`Model`].
+
+use crate::integrator::Model;
+use crate::scene::{Region, ResultKind, ResultSpec, Statistic};
+use crate::Vec2;
+use serde::Serialize;
+
+/// A reported value with its reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ResultValue {
+    pub name: String,
+    pub value: f64,
+    pub unit: String,
+    pub reference: Option<f64>,
+    pub relative_error: Option<f64>,
+}
+
+/// Default unit of a result kind.
+pub fn default_unit(kind: &ResultKind) -> &'static str {
+    match kind {
+        ResultKind::NodeDisplacement { .. } => "m",
+        ResultKind::Reaction { .. } => "N/m",
+        ResultKind::EnergyDrift
+        | ResultKind::PressureCheckerboard
+        | ResultKind::MinJacobian
+        | ResultKind::KineticToInternal => "1",
+        ResultKind::Remaps => "count",
+        ResultKind::MechanicalEnergy => "J/m",
+    }
+}
+
+/// Index of the node nearest to `at` in the reference configuration.
+pub fn nearest_node(model: &Model, at: Vec2) -> usize {
+    let x0 = &model.nodes.x0;
+    (0..x0.len()).min_by(|&a, &b| (x0[a] - at).norm_squared().total_cmp(&(x0[b] - at).norm_squared())).unwrap_or(0)
+}
+
+/// Sum of the support forces on the prescribed nodes of `region`, component `c` \[N/m\].
+pub fn reaction(model: &Model, region: &Region, c: usize) -> f64 {
+    let tol = 1e-9 * crate::scene::bbox_size(&model.nodes.x0);
+    (0..model.nodes.x0.len())
+        .filter(|&a| model.nodes.prescribed[a][c] && region.contains(model.nodes.x0[a], tol))
+        .map(|a| model.nodes.reaction[a][c])
+        .sum()
+}
+
+/// Checkerboard measure of the pressure field: the RMS jump of the pressure between
+/// edge-adjacent points divided by `sqrt(2)` times the RMS deviation of the pressure from its
+/// mean. About 1 for uncorrelated noise, larger for a checkerboard, small (of order h/L) for a
+/// smooth field.
+pub fn pressure_checkerboard(model: &Model) -> f64 {
+    let p = model.pressure();
+    let pairs = model.mesh.cell_adjacency();
+    if pairs.is_empty() || p.len() < 2 {
+        return 0.0;
+    }
+    let mean = p.iter().sum::<f64>() / p.len() as f64;
+    let var = p.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / p.len() as f64;
+    let jump = pairs.iter().map(|&[a, b]| (p[a as usize] - p[b as usize]).powi(2)).sum::<f64>() / pairs.len() as f64;
+    if var <= 0.0 {
+        0.0
+    } else {
+        (jump / (2.0 * var)).sqrt()
+    }
+}
+
+/// Tracks one result over a run.
+#[derive(Debug, Clone)]
+pub struct Tracker {
+    pub spec: ResultSpec,
+    node: usize,
+    value: Option<f64>,
+}
+
+impl Tracker {
+    /// A tracker for `spec` on `model`.
+    pub fn new(spec: ResultSpec, model: &Model) -> Self {
+        let node = match &spec.kind {
+            ResultKind::NodeDisplacement { at, .. } => nearest_node(model, Vec2::new(at[0], at[1])),
+            _ => 0,
+        };
+        Self { spec, node, value: None }
+    }
+
+    /// The instantaneous value on `model`.
+    pub fn current(&self, model: &Model) -> f64 {
+        match &self.spec.kind {
+            ResultKind::NodeDisplacement { component, .. } => {
+                let c = component.index();
+                model.nodes.x[self.node][c] - model.nodes.x0[self.node][c]
+            }
+            ResultKind::Reaction { region, component, scale } => scale * reaction(model, region, component.index()),
+            ResultKind::EnergyDrift => {
+                let e = &model.energies;
+                let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs()).max(e.kinetic0);
+                if scale > 0.0 {
+                    e.imbalance().abs() / scale
+                } else {
+                    0.0
+                }
+            }
+            ResultKind::PressureCheckerboard => pressure_checkerboard(model),
+            ResultKind::MinJacobian => {
+                model.points.vol.iter().zip(&model.points.vol0).map(|(v, v0)| v / v0).fold(f64::INFINITY, f64::min)
+            }
+            ResultKind::Remaps => model.points.remaps.iter().map(|&r| r as f64).sum(),
+            ResultKind::KineticToInternal => model.energies.kinetic_to_internal(),
+            ResultKind::MechanicalEnergy => model.energies.kinetic + model.stored_energy().unwrap_or(f64::NAN),
+        }
+    }
+
+    /// Whether the kind is cheap enough to follow every step.
+    fn cheap(&self) -> bool {
+        !matches!(self.spec.kind, ResultKind::PressureCheckerboard | ResultKind::MinJacobian)
+    }
+
+    /// Observe the model after a step (`last` = the final step of the run).
+    pub fn observe(&mut self, model: &Model, last: bool) {
+        if !self.cheap() && !last && self.spec.statistic == Statistic::Final {
+            return;
+        }
+        let v = self.current(model);
+        let stat = match &self.spec.kind {
+            ResultKind::EnergyDrift => Statistic::Max,
+            _ => self.spec.statistic,
+        };
+        self.value = Some(match (stat, self.value) {
+            (Statistic::Final, _) | (_, None) => v,
+            (Statistic::Max, Some(o)) => o.max(v),
+            (Statistic::Min, Some(o)) => o.min(v),
+        });
+    }
+
+    /// The reported value.
+    pub fn result(&self) -> ResultValue {
+        let value = self.value.unwrap_or(f64::NAN);
+        let reference = self.spec.reference;
+        let relative_error = reference.filter(|r| *r != 0.0).map(|r| (value - r) / r.abs());
+        ResultValue {
+            name: self.spec.name.clone(),
+            value,
+            unit: self.spec.unit.clone().unwrap_or_else(|| default_unit(&self.spec.kind).into()),
+            reference,
+            relative_error,
+        }
+    }
+}

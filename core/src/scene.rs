@@ -1,1 +1,831 @@
-//! PLACEHOLDER: being written.
+//! Scene files: the TOML description of a run, read with serde. Unknown keys are refused; every
+//! error names the key, the value and the reason. All units SI.
+//!
+//! A scene names what the run contains, and nothing else costs: no F-bar unless `solver.fbar`,
+//! no remapping unless `solver.remap` (and only once a stretch passes the tolerance), no plastic
+//! history for elastic materials.
+//!
+//! ```toml
+//! name = "cook_membrane"
+//! [mesh]
+//! kind = "cook"          # "rectangle" | "cook"
+//! divisions = 16         # elements per side (rectangle: along the width)
+//! element = "quad"       # "quad" | "tri"
+//! [material]
+//! model = "neo_hookean"
+//! young_modulus = 240.565e6
+//! poisson_ratio = 0.49999
+//! density = 1000.0
+//! [solver]
+//! end_time = 2e-3
+//! damping = 2e4
+//! [[fixed]]
+//! region = { x = [0.0, 0.0] }
+//! components = "xy"
+//! [[traction]]
+//! region = { x = [0.048, 0.048] }
+//! traction = [0.0, 6.25e6]
+//! law = "smooth"
+//! duration = 1e-3
+//! [[result]]
+//! name = "tip_displacement_y"
+//! kind = "node_displacement"
+//! at = [0.048, 0.060]
+//! component = "y"
+//! reference = 6.9e-3
+//! ```
+
+use crate::boundary::{PrescribedMotion, TimeLaw, Traction};
+use crate::discretization::{CellKind, Mesh};
+use crate::integrator::{Model, Settings, StepError};
+use crate::material::common::{Hardening, Perzyna};
+use crate::material::drucker_prager::{DpFit, DruckerPrager};
+use crate::material::j2::J2;
+use crate::material::neo_hookean::NeoHookean;
+use crate::material::{MaterialError, MaterialModel};
+use crate::Vec2;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use thiserror::Error;
+
+/// Why a scene could not be read or built.
+#[derive(Debug, Error)]
+pub enum SceneError {
+    #[error("cannot read scene file {path}: {source}")]
+    Io { path: String, source: std::io::Error },
+    #[error("scene is not valid TOML: {0}")]
+    Syntax(String),
+    #[error("scene key `{key}`: {reason}")]
+    Key { key: String, reason: String },
+    #[error("scene key `{key}` = {value}: {reason}")]
+    Invalid { key: String, value: String, reason: String },
+    #[error("scene key `material`: {0}")]
+    Material(#[from] MaterialError),
+    #[error("building the model: {0}")]
+    Build(#[from] StepError),
+}
+
+fn invalid(key: &str, value: impl std::fmt::Display, reason: &str) -> SceneError {
+    SceneError::Invalid { key: key.into(), value: value.to_string(), reason: reason.into() }
+}
+
+/// A whole scene.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name of the case (as in BENCHMARKS.md).
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+    pub mesh: MeshSpec,
+    pub material: MaterialSpec,
+    pub solver: SolverSpec,
+    /// Fixed supports (zero prescribed displacement).
+    #[serde(default)]
+    pub fixed: Vec<FixedSpec>,
+    /// Prescribed nodal displacements.
+    #[serde(default)]
+    pub prescribed: Vec<PrescribedSpec>,
+    /// Dead-load tractions on boundary edges.
+    #[serde(default)]
+    pub traction: Vec<TractionSpec>,
+    /// Initial conditions.
+    #[serde(default)]
+    pub initial: InitialSpec,
+    /// Quantities of interest reported at the end.
+    #[serde(default)]
+    pub result: Vec<ResultSpec>,
+    /// What the run writes.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// Kind of background mesh.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum MeshKind {
+    /// `width` x `height` rectangle at `origin`.
+    Rectangle,
+    /// Cook's tapered panel, corners (0,0) (48,44) (48,60) (0,44) mm.
+    Cook,
+}
+
+/// The background mesh.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshSpec {
+    pub kind: MeshKind,
+    /// Divisions per side (Cook) or along the width (rectangle). The resolution knob.
+    pub divisions: usize,
+    /// Divisions along the height of a rectangle; default keeps the cells square.
+    #[serde(default)]
+    pub divisions_y: Option<usize>,
+    /// Cell shape. Default quad.
+    #[serde(default = "default_element")]
+    pub element: CellKind,
+    /// Rectangle width \[m\].
+    #[serde(default)]
+    pub width: Option<f64>,
+    /// Rectangle height \[m\].
+    #[serde(default)]
+    pub height: Option<f64>,
+    /// Rectangle lower-left corner \[m\]. Default (0, 0).
+    #[serde(default)]
+    pub origin: [f64; 2],
+    /// Cells per side of an F-bar patch. Default 2.
+    #[serde(default = "default_patch")]
+    pub fbar_patch: usize,
+}
+
+fn default_element() -> CellKind {
+    CellKind::Quad
+}
+fn default_patch() -> usize {
+    2
+}
+
+/// The material of the body.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "model", rename_all = "snake_case")]
+pub enum MaterialSpec {
+    /// Compressible Neo-Hookean.
+    NeoHookean {
+        /// \[Pa\]
+        young_modulus: f64,
+        poisson_ratio: f64,
+        /// \[kg/m^3\]
+        density: f64,
+    },
+    /// Finite-strain visco-plastic von Mises (Cuitiño-Ortiz).
+    J2 {
+        /// \[Pa\]
+        young_modulus: f64,
+        poisson_ratio: f64,
+        /// \[kg/m^3\]
+        density: f64,
+        /// Uniaxial yield stress \[Pa\] (`c = yield / sqrt(3)` in Prandtl's formula).
+        yield_stress: f64,
+        #[serde(default)]
+        hardening: HardeningSpec,
+        #[serde(default)]
+        viscosity: Option<PerzynaSpec>,
+    },
+    /// Finite-strain visco-plastic Drucker-Prager (Sanavia, Algorithm 3).
+    DruckerPrager {
+        /// \[Pa\]
+        young_modulus: f64,
+        poisson_ratio: f64,
+        /// \[kg/m^3\]
+        density: f64,
+        /// \[Pa\]
+        cohesion: f64,
+        /// \[deg\]
+        friction_angle: f64,
+        /// \[deg\]
+        dilatancy_angle: f64,
+        /// Table 2 parameter set. Default plane strain.
+        #[serde(default)]
+        fit: FitSpec,
+        #[serde(default)]
+        hardening: HardeningSpec,
+        #[serde(default)]
+        viscosity: Option<PerzynaSpec>,
+    },
+}
+
+/// Isotropic hardening of the yield stress (J2) or cohesion (Drucker-Prager).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+pub enum HardeningSpec {
+    /// No hardening.
+    #[default]
+    Perfect,
+    /// `y0 + modulus eps_p` (negative modulus: softening) \[Pa\].
+    Linear { modulus: f64 },
+    /// `y0 (1 + eps_p / eps0)^(1/n)`.
+    PowerLaw { eps0: f64, n: f64 },
+}
+
+impl From<HardeningSpec> for Hardening {
+    fn from(h: HardeningSpec) -> Self {
+        match h {
+            HardeningSpec::Perfect => Hardening::Perfect,
+            HardeningSpec::Linear { modulus } => Hardening::Linear { modulus },
+            HardeningSpec::PowerLaw { eps0, n } => Hardening::PowerLaw { eps0, n },
+        }
+    }
+}
+
+/// Perzyna viscosity: strength times `(1 + mu rate)^epsilon`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PerzynaSpec {
+    /// \[s\]
+    pub mu: f64,
+    /// Rate sensitivity in \[0, 1\].
+    pub epsilon: f64,
+}
+
+/// Drucker-Prager fit to Mohr-Coulomb (Table 2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum FitSpec {
+    #[default]
+    PlaneStrain,
+    OuterCone,
+}
+
+impl MaterialSpec {
+    /// The model and its density \[kg/m^3\].
+    pub fn build(&self) -> Result<(MaterialModel, f64), SceneError> {
+        match *self {
+            MaterialSpec::NeoHookean { young_modulus, poisson_ratio, density } => {
+                check_density(density)?;
+                Ok((MaterialModel::NeoHookean(NeoHookean::new(young_modulus, poisson_ratio)?), density))
+            }
+            MaterialSpec::J2 { young_modulus, poisson_ratio, density, yield_stress, hardening, viscosity } => {
+                check_density(density)?;
+                let v = viscosity.map(|v| Perzyna { mu: v.mu, epsilon: v.epsilon });
+                Ok((
+                    MaterialModel::J2(J2::new(young_modulus, poisson_ratio, yield_stress, hardening.into(), v)?),
+                    density,
+                ))
+            }
+            MaterialSpec::DruckerPrager {
+                young_modulus,
+                poisson_ratio,
+                density,
+                cohesion,
+                friction_angle,
+                dilatancy_angle,
+                fit,
+                hardening,
+                viscosity,
+            } => {
+                check_density(density)?;
+                let v = viscosity.map(|v| Perzyna { mu: v.mu, epsilon: v.epsilon });
+                let fit = match fit {
+                    FitSpec::PlaneStrain => DpFit::PlaneStrain,
+                    FitSpec::OuterCone => DpFit::OuterCone,
+                };
+                let m = DruckerPrager::new(
+                    young_modulus,
+                    poisson_ratio,
+                    cohesion,
+                    friction_angle,
+                    dilatancy_angle,
+                    fit,
+                    hardening.into(),
+                    v,
+                )?;
+                Ok((MaterialModel::DruckerPrager(m), density))
+            }
+        }
+    }
+}
+
+fn check_density(d: f64) -> Result<(), SceneError> {
+    if d.is_finite() && d > 0.0 {
+        Ok(())
+    } else {
+        Err(invalid("material.density", d, "must be finite and > 0"))
+    }
+}
+
+/// Solver settings (see [`Settings`] for the meaning and defaults).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverSpec {
+    /// End of the run \[s\].
+    pub end_time: f64,
+    #[serde(default = "d_gamma")]
+    pub gamma: f64,
+    #[serde(default = "d_support")]
+    pub support_tolerance: f64,
+    #[serde(default = "d_true")]
+    pub fbar: bool,
+    #[serde(default = "d_true")]
+    pub remap: bool,
+    #[serde(default = "d_remap_tol")]
+    pub remap_tolerance: f64,
+    #[serde(default = "d_cfl")]
+    pub cfl: f64,
+    /// Fixed time step \[s\]; default: the stable step.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Mass-proportional damping \[1/s\].
+    #[serde(default)]
+    pub damping: f64,
+    /// Gravity \[m/s^2\].
+    #[serde(default)]
+    pub gravity: [f64; 2],
+    #[serde(default = "d_energy_tol")]
+    pub energy_tolerance: f64,
+    /// Stop after this many steps (a guard against a run that would never end). Default 1e8.
+    #[serde(default = "d_max_steps")]
+    pub max_steps: u64,
+}
+
+fn d_gamma() -> f64 {
+    1.8
+}
+fn d_support() -> f64 {
+    1e-6
+}
+fn d_true() -> bool {
+    true
+}
+fn d_remap_tol() -> f64 {
+    0.2
+}
+fn d_cfl() -> f64 {
+    0.5
+}
+fn d_energy_tol() -> f64 {
+    0.25
+}
+fn d_max_steps() -> u64 {
+    100_000_000
+}
+
+/// A box selecting nodes by their reference coordinates; an absent bound is unbounded.
+/// Bounds are widened by 1e-9 of the domain size.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Region {
+    #[serde(default)]
+    pub x: Option<[f64; 2]>,
+    #[serde(default)]
+    pub y: Option<[f64; 2]>,
+}
+
+impl Region {
+    /// Whether `p` lies in the region, with tolerance `tol` \[m\].
+    pub fn contains(&self, p: Vec2, tol: f64) -> bool {
+        let inside = |r: Option<[f64; 2]>, v: f64| r.is_none_or(|[a, b]| v >= a.min(b) - tol && v <= a.max(b) + tol);
+        inside(self.x, p.x) && inside(self.y, p.y)
+    }
+}
+
+/// Components of a support.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Components {
+    X,
+    Y,
+    Xy,
+}
+
+/// One displacement component.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Component {
+    X,
+    Y,
+}
+
+impl Component {
+    /// 0 for x, 1 for y.
+    pub fn index(self) -> usize {
+        match self {
+            Component::X => 0,
+            Component::Y => 1,
+        }
+    }
+}
+
+/// A fixed support.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FixedSpec {
+    pub region: Region,
+    pub components: Components,
+}
+
+/// A prescribed displacement `u(t) = displacement * law(t / duration)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PrescribedSpec {
+    pub region: Region,
+    pub component: Component,
+    /// Final displacement \[m\].
+    pub displacement: f64,
+    pub law: TimeLaw,
+    /// \[s\]
+    pub duration: f64,
+}
+
+/// A dead-load traction on the boundary edges inside a region.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TractionSpec {
+    pub region: Region,
+    /// \[Pa\]
+    pub traction: [f64; 2],
+    pub law: TimeLaw,
+    /// \[s\]
+    pub duration: f64,
+}
+
+/// Initial velocity field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// Uniform velocity \[m/s\].
+    #[serde(default)]
+    pub velocity: [f64; 2],
+    /// `v_x = amplitude sin(pi X / (2 L))` with L the mesh width: the first axial mode of a bar
+    /// fixed at X = 0 \[m/s\].
+    #[serde(default)]
+    pub axial_mode_amplitude: f64,
+}
+
+/// Which value of a time history a result reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Statistic {
+    /// At the end of the run.
+    #[default]
+    Final,
+    /// Largest over the run.
+    Max,
+    /// Smallest over the run.
+    Min,
+}
+
+/// What a result measures.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, tag = "kind", rename_all = "snake_case")]
+pub enum ResultKind {
+    /// Displacement of the node nearest to `at` (reference coordinates) \[m\].
+    NodeDisplacement { at: [f64; 2], component: Component },
+    /// `scale` times the sum of the support forces on the prescribed nodes in `region` \[N/m\].
+    Reaction {
+        region: Region,
+        component: Component,
+        #[serde(default = "d_one")]
+        scale: f64,
+    },
+    /// Largest `|energy imbalance| / max(E_kin, W_int, W_ext, E_kin0)` over the run.
+    EnergyDrift,
+    /// RMS of pressure jumps between edge-adjacent points over the RMS pressure fluctuation.
+    PressureCheckerboard,
+    /// Smallest `det F` over the points.
+    MinJacobian,
+    /// Material points remapped, counted once per remap.
+    Remaps,
+    /// Kinetic over internal energy.
+    KineticToInternal,
+    /// Kinetic plus stored elastic energy \[J/m\] (hyperelastic materials only).
+    MechanicalEnergy,
+}
+
+fn d_one() -> f64 {
+    1.0
+}
+
+/// A quantity of interest: `name`, `kind` and the fields of that kind, `statistic`, `unit`,
+/// `reference`, `reference_source`. Unknown keys are refused (checked by the kind).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "toml::Table")]
+pub struct ResultSpec {
+    pub name: String,
+    #[serde(flatten)]
+    pub kind: ResultKind,
+    #[serde(default)]
+    pub statistic: Statistic,
+    /// Unit shown in the summary; default from the kind.
+    #[serde(default)]
+    pub unit: Option<String>,
+    /// Reference value, where one applies.
+    #[serde(default)]
+    pub reference: Option<f64>,
+    /// Where the reference comes from.
+    #[serde(default)]
+    pub reference_source: Option<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ResultCommon {
+    name: String,
+    #[serde(default)]
+    statistic: Statistic,
+    #[serde(default)]
+    unit: Option<String>,
+    #[serde(default)]
+    reference: Option<f64>,
+    #[serde(default)]
+    reference_source: Option<String>,
+}
+
+impl TryFrom<toml::Table> for ResultSpec {
+    type Error = String;
+    fn try_from(mut t: toml::Table) -> Result<Self, String> {
+        let mut common = toml::Table::new();
+        for k in ["name", "statistic", "unit", "reference", "reference_source"] {
+            if let Some(v) = t.remove(k) {
+                common.insert(k.into(), v);
+            }
+        }
+        let c: ResultCommon = toml::Value::Table(common).try_into().map_err(|e: toml::de::Error| e.to_string())?;
+        let kind: ResultKind = toml::Value::Table(t)
+            .try_into()
+            .map_err(|e: toml::de::Error| format!("result `{}`: {}", c.name, e.message()))?;
+        Ok(ResultSpec {
+            name: c.name,
+            kind,
+            statistic: c.statistic,
+            unit: c.unit,
+            reference: c.reference,
+            reference_source: c.reference_source,
+        })
+    }
+}
+
+/// Outputs of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// A row of the CSV history every this many steps (0: only the first and last).
+    #[serde(default = "d_hist")]
+    pub history_every: u64,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self { history_every: d_hist() }
+    }
+}
+
+fn d_hist() -> u64 {
+    100
+}
+
+/// Set `key` (a dotted path, array entries by index: `result.0.reference`) in a TOML table to
+/// `value`, parsed as a TOML value (a bare word that is not TOML is taken as a string).
+pub fn set_key(table: &mut toml::Table, key: &str, value: &str) -> Result<(), SceneError> {
+    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {value}")) {
+        Ok(mut t) => t.remove("v").unwrap_or(toml::Value::String(value.into())),
+        Err(_) => toml::Value::String(value.into()),
+    };
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        return Err(SceneError::Key { key: key.into(), reason: "empty path component in --set".into() });
+    }
+    let (last, walk) = parts.split_last().expect("split gives at least one part");
+    let mut cur: &mut toml::Value =
+        table.entry(parts[0].to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()));
+    if walk.is_empty() {
+        *cur = parsed;
+        return Ok(());
+    }
+    for (i, part) in parts[1..].iter().enumerate() {
+        let is_last = i + 2 == parts.len();
+        let here = parts[..=i].join(".");
+        cur = match cur {
+            toml::Value::Table(t) => {
+                if is_last {
+                    t.insert((*last).into(), parsed);
+                    return Ok(());
+                }
+                t.entry(part.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            }
+            toml::Value::Array(a) => {
+                let idx: usize = part.parse().map_err(|_| SceneError::Key {
+                    key: key.into(),
+                    reason: format!("`{here}` is an array: `{part}` must be an index"),
+                })?;
+                let len = a.len();
+                let slot = a.get_mut(idx).ok_or_else(|| SceneError::Key {
+                    key: key.into(),
+                    reason: format!("index {idx} out of range (`{here}` has {len} entries)"),
+                })?;
+                if is_last {
+                    *slot = parsed;
+                    return Ok(());
+                }
+                slot
+            }
+            _ => {
+                return Err(SceneError::Key { key: key.into(), reason: format!("`{here}` is a value, not a table") });
+            }
+        };
+    }
+    Ok(())
+}
+
+impl Scene {
+    /// Parse a scene from TOML text with `--set KEY=VALUE` overrides applied first.
+    pub fn from_toml_with(text: &str, sets: &[(String, String)]) -> Result<Scene, SceneError> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| SceneError::Syntax(e.to_string()))?;
+        for (k, v) in sets {
+            set_key(&mut table, k, v)?;
+        }
+        let scene: Scene = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+            let path = e.path().to_string();
+            SceneError::Key { key: path, reason: e.into_inner().to_string() }
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    /// Parse a scene from TOML text.
+    pub fn from_toml(text: &str) -> Result<Scene, SceneError> {
+        Self::from_toml_with(text, &[])
+    }
+
+    /// Read a scene file with overrides.
+    pub fn from_file_with(path: &Path, sets: &[(String, String)]) -> Result<Scene, SceneError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
+        Self::from_toml_with(&text, sets)
+    }
+
+    /// Check ranges that serde cannot.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        let m = &self.mesh;
+        if m.divisions == 0 || m.divisions > 4096 {
+            return Err(invalid("mesh.divisions", m.divisions, "must lie in 1..=4096"));
+        }
+        if m.fbar_patch == 0 {
+            return Err(invalid("mesh.fbar_patch", m.fbar_patch, "must be >= 1"));
+        }
+        if m.kind == MeshKind::Rectangle {
+            for (k, v) in [("mesh.width", m.width), ("mesh.height", m.height)] {
+                match v {
+                    None => return Err(SceneError::Key { key: k.into(), reason: "required for a rectangle".into() }),
+                    Some(v) if !(v.is_finite() && v > 0.0) => return Err(invalid(k, v, "must be finite and > 0")),
+                    _ => {}
+                }
+            }
+        }
+        let s = &self.solver;
+        let pos = |k: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(invalid(k, v, "must be finite and > 0"))
+            }
+        };
+        pos("solver.end_time", s.end_time)?;
+        pos("solver.gamma", s.gamma)?;
+        pos("solver.cfl", s.cfl)?;
+        pos("solver.remap_tolerance", s.remap_tolerance)?;
+        if !(s.support_tolerance > 0.0 && s.support_tolerance < 1.0) {
+            return Err(invalid("solver.support_tolerance", s.support_tolerance, "must lie in (0, 1)"));
+        }
+        if let Some(dt) = s.dt {
+            pos("solver.dt", dt)?;
+        }
+        if !(s.damping.is_finite() && s.damping >= 0.0) {
+            return Err(invalid("solver.damping", s.damping, "must be finite and >= 0"));
+        }
+        if !s.gravity.iter().all(|g| g.is_finite()) {
+            return Err(invalid("solver.gravity", format!("{:?}", s.gravity), "must be finite"));
+        }
+        for (i, p) in self.prescribed.iter().enumerate() {
+            pos(&format!("prescribed.{i}.duration"), p.duration)?;
+            if !p.displacement.is_finite() {
+                return Err(invalid(&format!("prescribed.{i}.displacement"), p.displacement, "must be finite"));
+            }
+        }
+        for (i, t) in self.traction.iter().enumerate() {
+            pos(&format!("traction.{i}.duration"), t.duration)?;
+            if !t.traction.iter().all(|v| v.is_finite()) {
+                return Err(invalid(&format!("traction.{i}.traction"), format!("{:?}", t.traction), "must be finite"));
+            }
+        }
+        self.material.build()?;
+        Ok(())
+    }
+
+    /// The background mesh of the scene.
+    pub fn mesh(&self) -> Mesh {
+        let m = &self.mesh;
+        match m.kind {
+            MeshKind::Cook => Mesh::cook(m.divisions, m.element, m.fbar_patch),
+            MeshKind::Rectangle => {
+                let (w, h) = (m.width.unwrap_or(1.0), m.height.unwrap_or(1.0));
+                let ny = m.divisions_y.unwrap_or(((m.divisions as f64) * h / w).round().max(1.0) as usize);
+                Mesh::rectangle(Vec2::new(m.origin[0], m.origin[1]), w, h, m.divisions, ny, m.element, m.fbar_patch)
+            }
+        }
+    }
+
+    /// The solver settings of the scene.
+    pub fn settings(&self) -> Settings {
+        let s = &self.solver;
+        Settings {
+            gamma: s.gamma,
+            support_tolerance: s.support_tolerance,
+            fbar: s.fbar,
+            remap: s.remap,
+            remap_tolerance: s.remap_tolerance,
+            cfl: s.cfl,
+            dt_fixed: s.dt,
+            damping: s.damping,
+            gravity: Vec2::new(s.gravity[0], s.gravity[1]),
+            energy_tolerance: s.energy_tolerance,
+            ..Settings::default()
+        }
+    }
+
+    /// Build the model: mesh, material points, supports, loads, initial velocities; initialised.
+    pub fn build(&self) -> Result<Model, SceneError> {
+        let mesh = self.mesh();
+        let (material, density) = self.material.build()?;
+        let nc = mesh.cells.len();
+        let size = bbox_size(&mesh.vertices);
+        let tol = 1e-9 * size;
+        let boundary = mesh.boundary_edges();
+        let mut model = Model::new(mesh, vec![material], &[density], vec![0; nc], vec![0; nc], self.settings())?;
+        let x0 = model.nodes.x0.clone();
+        let select =
+            |r: &Region| -> Vec<u32> { (0..x0.len() as u32).filter(|&a| r.contains(x0[a as usize], tol)).collect() };
+        for (i, f) in self.fixed.iter().enumerate() {
+            let nodes = select(&f.region);
+            if nodes.is_empty() {
+                return Err(SceneError::Key { key: format!("fixed.{i}.region"), reason: "selects no node".into() });
+            }
+            let comps: &[usize] = match f.components {
+                Components::X => &[0],
+                Components::Y => &[1],
+                Components::Xy => &[0, 1],
+            };
+            for &c in comps {
+                model.add_prescribed(PrescribedMotion {
+                    nodes: nodes.clone(),
+                    component: c,
+                    amplitude: 0.0,
+                    law: TimeLaw::Constant,
+                    duration: 1.0,
+                });
+            }
+        }
+        for (i, p) in self.prescribed.iter().enumerate() {
+            let nodes = select(&p.region);
+            if nodes.is_empty() {
+                return Err(SceneError::Key {
+                    key: format!("prescribed.{i}.region"),
+                    reason: "selects no node".into(),
+                });
+            }
+            model.add_prescribed(PrescribedMotion {
+                nodes,
+                component: p.component.index(),
+                amplitude: p.displacement,
+                law: p.law,
+                duration: p.duration,
+            });
+        }
+        for (i, t) in self.traction.iter().enumerate() {
+            let edges: Vec<[u32; 2]> = boundary
+                .iter()
+                .copied()
+                .filter(|&[a, b]| t.region.contains(x0[a as usize], tol) && t.region.contains(x0[b as usize], tol))
+                .collect();
+            if edges.is_empty() {
+                return Err(SceneError::Key {
+                    key: format!("traction.{i}.region"),
+                    reason: "selects no boundary edge".into(),
+                });
+            }
+            model.tractions.push(Traction {
+                edges,
+                traction: Vec2::new(t.traction[0], t.traction[1]),
+                law: t.law,
+                duration: t.duration,
+            });
+        }
+        let v0 = Vec2::new(self.initial.velocity[0], self.initial.velocity[1]);
+        let (xmin, xmax) = x0.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x), b.max(p.x)));
+        let len = xmax - xmin;
+        for a in 0..x0.len() {
+            let mut v = v0;
+            if self.initial.axial_mode_amplitude != 0.0 {
+                v.x +=
+                    self.initial.axial_mode_amplitude * (std::f64::consts::PI * (x0[a].x - xmin) / (2.0 * len)).sin();
+            }
+            if !model.nodes.prescribed[a][0] {
+                model.nodes.v[a].x = v.x;
+            }
+            if !model.nodes.prescribed[a][1] {
+                model.nodes.v[a].y = v.y;
+            }
+        }
+        model.initialize()?;
+        Ok(model)
+    }
+}
+
+/// Largest side of the bounding box of a point set \[m\].
+pub fn bbox_size(x: &[Vec2]) -> f64 {
+    let (mut lo, mut hi) = (Vec2::repeat(f64::INFINITY), Vec2::repeat(f64::NEG_INFINITY));
+    for p in x {
+        lo = lo.inf(p);
+        hi = hi.sup(p);
+    }
+    (hi - lo).max()
+}

@@ -12,10 +12,14 @@
 //!
 //! [`driver`] imposes a deformation-gradient history on a single material point.
 
+pub mod common;
 pub mod driver;
 pub mod drucker_prager;
 pub mod j2;
+pub mod model;
 pub mod neo_hookean;
+
+pub use model::MaterialModel;
 
 use crate::Mat3;
 use thiserror::Error;
@@ -93,10 +97,18 @@ pub fn bulk_shear(young: f64, poisson: f64) -> (f64, f64) {
 /// Check elastic constants, naming the bad one.
 pub fn check_elastic(young: f64, poisson: f64) -> Result<(), MaterialError> {
     if !(young.is_finite() && young > 0.0) {
-        return Err(MaterialError::InvalidParameter { name: "young_modulus", value: young, reason: "must be finite and > 0" });
+        return Err(MaterialError::InvalidParameter {
+            name: "young_modulus",
+            value: young,
+            reason: "must be finite and > 0",
+        });
     }
     if !(poisson.is_finite() && poisson > -1.0 && poisson < 0.5) {
-        return Err(MaterialError::InvalidParameter { name: "poisson_ratio", value: poisson, reason: "must lie in (-1, 0.5)" });
+        return Err(MaterialError::InvalidParameter {
+            name: "poisson_ratio",
+            value: poisson,
+            reason: "must lie in (-1, 0.5)",
+        });
     }
     Ok(())
 }

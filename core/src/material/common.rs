@@ -1,0 +1,320 @@
+//! Shared pieces of the finite-strain plastic models ([`super::j2`], [`super::drucker_prager`]):
+//! hardening laws, the Perzyna overstress factor, the Cuitiño-Ortiz kinematics of Algorithm 3
+//! steps 1 and 4, and a bracketed scalar Newton solver.
+//!
+//! # Kinematics (Algorithm 3 steps 1, 2 and 4)
+//!
+//! With `F^e_trial = F_{k+1} (F^p_k)^{-1}`, the trial elastic right Cauchy-Green tensor is
+//! `C^e_trial = (F^p_k)^{-T} C_{k+1} (F^p_k)^{-1} = sum_a lambda_a N_a ⊗ N_a` (symmetric
+//! eigen-decomposition) and the trial elastic logarithmic strain is
+//! `eps^e_trial = 1/2 log C^e_trial` with principal values `e_a = 1/2 ln lambda_a` (step 1).
+//! Hencky elasticity gives the log-space stress `T = K tr(eps^e) I + 2G dev(eps^e)` (step 2),
+//! which is the Kirchhoff stress rotated back to the intermediate configuration,
+//! `T = R^T tau R` with `F^e = R U^e`. The return mapping works on the principal values of `T`
+//! (isotropy keeps the return coaxial with `eps^e_trial`), the plastic increment
+//! `Delta eps^p = sum_a Delta e^p_a N_a ⊗ N_a` is coaxial with `C^e_trial`, and
+//! `F^p_{k+1} = exp(Delta eps^p) F^p_k` (step 4). Then
+//! `C^e_{k+1} = exp(-Delta eps^p) C^e_trial exp(-Delta eps^p)`, so
+//! `eps^e_{k+1} = eps^e_trial - Delta eps^p` exactly and the elastic rotation `R` is the same
+//! before and after the return.
+//!
+//! Push-forward: `tau = R T R^T = sum_a T_a n_a ⊗ n_a` with the spatial principal directions
+//! `n_a = F^e_trial N_a / sqrt(lambda_a)` (the eigenvectors of the trial elastic left
+//! Cauchy-Green tensor `b^e_trial = F^e_trial F^e_trial^T`), and the Cauchy stress is
+//! `sigma = tau / J`, `J = det F_{k+1}`. This is the same as doing the whole update in the
+//! principal frame of `b^e_trial` with `eps^e = 1/2 log b^e`; the yield functions are evaluated
+//! with the Kirchhoff stress (the standard choice of the Cuitiño-Ortiz/Simo log-strain models;
+//! at the small volume changes of soils `tau ≈ sigma`).
+
+use super::MaterialError;
+use crate::Mat3;
+use nalgebra::{SymmetricEigen, Vector3};
+
+/// Residual yield stress (J2) or cohesion (Drucker-Prager) of linear softening, as a fraction
+/// of the initial value: `max(y0 + H eps_p, RESIDUAL_FRACTION * y0)`.
+pub const RESIDUAL_FRACTION: f64 = 1e-3;
+/// Default iteration cap of the local Newton solvers.
+pub const DEFAULT_MAX_ITERATIONS: usize = 50;
+/// Default relative tolerance of the local Newton solvers (relative to the trial stress scale).
+pub const DEFAULT_TOLERANCE: f64 = 1e-10;
+
+/// Isotropic hardening of the yield stress (J2) or of the cohesion (Drucker-Prager), as a
+/// function of the equivalent plastic strain `eps_p` and the initial value `y0` \[Pa\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Hardening {
+    /// `y = y0`.
+    Perfect,
+    /// `y = max(y0 + modulus * eps_p, RESIDUAL_FRACTION * y0)`; `modulus` \[Pa\], negative for
+    /// softening (the floor keeps the yield stress positive; its slope is 0).
+    Linear {
+        /// Hardening modulus `H = dy/d eps_p` \[Pa\].
+        modulus: f64,
+    },
+    /// `y = y0 (1 + eps_p/eps0)^(1/n)` (Algorithm 3 steps 3.1 and 3.2.a.4).
+    PowerLaw {
+        /// Reference plastic strain `eps0` (> 0, dimensionless).
+        eps0: f64,
+        /// Hardening exponent `n` (> 0).
+        n: f64,
+    },
+}
+
+impl Hardening {
+    /// Check the law's parameters.
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        match *self {
+            Hardening::Perfect => Ok(()),
+            Hardening::Linear { modulus } => {
+                if modulus.is_finite() {
+                    Ok(())
+                } else {
+                    Err(MaterialError::InvalidParameter {
+                        name: "hardening_modulus",
+                        value: modulus,
+                        reason: "must be finite",
+                    })
+                }
+            }
+            Hardening::PowerLaw { eps0, n } => {
+                if !(eps0.is_finite() && eps0 > 0.0) {
+                    return Err(MaterialError::InvalidParameter {
+                        name: "hardening_eps0",
+                        value: eps0,
+                        reason: "must be finite and > 0",
+                    });
+                }
+                if !(n.is_finite() && n > 0.0) {
+                    return Err(MaterialError::InvalidParameter {
+                        name: "hardening_exponent",
+                        value: n,
+                        reason: "must be finite and > 0",
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// `(y, dy/d eps_p)` at `eps_p` for the initial value `y0` \[Pa\].
+    #[inline]
+    pub fn eval(&self, y0: f64, eps_p: f64) -> (f64, f64) {
+        match *self {
+            Hardening::Perfect => (y0, 0.0),
+            Hardening::Linear { modulus } => {
+                let y = y0 + modulus * eps_p;
+                let floor = RESIDUAL_FRACTION * y0;
+                if y < floor {
+                    (floor, 0.0)
+                } else {
+                    (y, modulus)
+                }
+            }
+            Hardening::PowerLaw { eps0, n } => {
+                let base = 1.0 + eps_p / eps0;
+                let y = y0 * base.powf(1.0 / n);
+                (y, y / (n * eps0 * base))
+            }
+        }
+    }
+
+    /// A lower bound of `y` over `[eps_p, inf)`.
+    #[inline]
+    pub fn lower_bound(&self, y0: f64, eps_p: f64) -> f64 {
+        match *self {
+            Hardening::Linear { modulus } if modulus < 0.0 => RESIDUAL_FRACTION * y0,
+            _ => self.eval(y0, eps_p).0,
+        }
+    }
+
+    /// Whether `y` is affine in `eps_p` (closed-form returns possible).
+    fn is_affine(&self) -> bool {
+        matches!(self, Hardening::Perfect | Hardening::Linear { .. })
+    }
+}
+
+/// Perzyna visco-plasticity: the yield stress (J2) or cohesion (Drucker-Prager) is scaled by
+/// the overstress factor `(1 + mu * Delta eps_p / Delta t)^epsilon`.
+///
+/// Deviation from the paper: the paper writes `c [1 + (mu Delta gamma / Delta t)^epsilon]`
+/// (Algorithm 3 steps 3.2.a.1 and 3.2.a.6). That form does not reduce to rate independence for
+/// `epsilon = 0` (`x^0 = 1` doubles the strength) and has an infinite slope at zero rate; the
+/// Cuitiño-Ortiz/Perzyna form used here gives `epsilon = 0` (or `mu = 0`) rate independent and
+/// a strength that rises with `epsilon` and with the equivalent plastic strain rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Perzyna {
+    /// Viscosity-related time `mu` \[s\] (>= 0).
+    pub mu: f64,
+    /// Rate sensitivity `epsilon` in \[0, 1\].
+    pub epsilon: f64,
+}
+
+impl Perzyna {
+    /// Check `mu >= 0` and `epsilon` in \[0, 1\].
+    pub fn validate(&self) -> Result<(), MaterialError> {
+        if !(self.mu.is_finite() && self.mu >= 0.0) {
+            return Err(MaterialError::InvalidParameter {
+                name: "viscosity_mu",
+                value: self.mu,
+                reason: "must be finite and >= 0",
+            });
+        }
+        if !(self.epsilon.is_finite() && (0.0..=1.0).contains(&self.epsilon)) {
+            return Err(MaterialError::InvalidParameter {
+                name: "rate_sensitivity",
+                value: self.epsilon,
+                reason: "must lie in [0, 1]",
+            });
+        }
+        Ok(())
+    }
+
+    /// Whether the factor is identically 1.
+    fn is_inert(&self) -> bool {
+        self.mu == 0.0 || self.epsilon == 0.0
+    }
+}
+
+/// `(v, dv/d Delta eps_p)` of the overstress factor for the increment `d_eps` over `dt`; 1 when
+/// there is no viscosity or `dt <= 0` (a zero step is treated as rate independent).
+#[inline]
+pub(crate) fn overstress(visc: Option<Perzyna>, d_eps: f64, dt: f64) -> (f64, f64) {
+    match visc {
+        Some(v) if dt > 0.0 && !v.is_inert() => {
+            let base = 1.0 + v.mu * d_eps.max(0.0) / dt;
+            let f = base.powf(v.epsilon);
+            (f, v.epsilon * f / base * v.mu / dt)
+        }
+        _ => (1.0, 0.0),
+    }
+}
+
+/// Whether a return with this hardening and viscosity is affine in the multiplier.
+pub(crate) fn affine_return(h: &Hardening, visc: Option<Perzyna>, dt: f64) -> bool {
+    h.is_affine() && (dt <= 0.0 || visc.is_none_or(|v| v.is_inert()))
+}
+
+/// Validate the local Newton settings.
+pub(crate) fn check_solver(max_iterations: usize, tolerance: f64) -> Result<(), MaterialError> {
+    if max_iterations == 0 {
+        return Err(MaterialError::InvalidParameter { name: "max_iterations", value: 0.0, reason: "must be >= 1" });
+    }
+    if !(tolerance.is_finite() && tolerance > 0.0 && tolerance < 1.0) {
+        return Err(MaterialError::InvalidParameter {
+            name: "tolerance",
+            value: tolerance,
+            reason: "must lie in (0, 1)",
+        });
+    }
+    Ok(())
+}
+
+/// Bracketed (safeguarded) scalar Newton for `r(x) = 0` with `r(lo) > 0 > r(hi)`, `lo < hi`,
+/// starting at `x0`. `f` returns `(r, dr/dx)`. Converged when `|r| <= tol_abs` or the bracket
+/// has shrunk to rounding. Returns `(x, iterations)` or `(iterations, last residual)`.
+pub(crate) fn solve_bracketed<F: FnMut(f64) -> (f64, f64)>(
+    mut f: F,
+    mut lo: f64,
+    mut hi: f64,
+    x0: f64,
+    tol_abs: f64,
+    max_iterations: usize,
+) -> Result<(f64, usize), (usize, f64)> {
+    let mut x = x0.clamp(lo, hi);
+    let mut last = f64::INFINITY;
+    for it in 1..=max_iterations {
+        let (r, d) = f(x);
+        if !r.is_finite() {
+            return Err((it, r));
+        }
+        last = r;
+        if r.abs() <= tol_abs || (hi - lo) <= 4.0 * f64::EPSILON * x.abs().max(f64::MIN_POSITIVE) {
+            return Ok((x, it));
+        }
+        if it == max_iterations {
+            break;
+        }
+        if r > 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let xn = x - r / d;
+        x = if d.is_finite() && d != 0.0 && xn > lo && xn < hi { xn } else { 0.5 * (lo + hi) };
+    }
+    Err((max_iterations, last))
+}
+
+/// The trial state of Algorithm 3 step 1.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Trial {
+    /// `F^e_trial = F (F^p_k)^{-1}`.
+    pub fe: Mat3,
+    /// Eigenvalues `lambda_a` of `C^e_trial`.
+    pub lambda: Vector3<f64>,
+    /// Eigenvectors `N_a` of `C^e_trial` (columns).
+    pub axes: Mat3,
+    /// Principal trial elastic log strains `e_a = 1/2 ln lambda_a`.
+    pub e: Vector3<f64>,
+    /// `J = det F`.
+    pub j: f64,
+}
+
+/// Algorithm 3 step 1: `C^e_trial = Fp^-T C Fp^-1`, `eps^e_trial = 1/2 log C^e_trial`.
+pub(crate) fn trial(f: &Mat3, fp: &Mat3) -> Result<Trial, MaterialError> {
+    let j = f.determinant();
+    if !(j.is_finite() && j > 0.0) || f.iter().any(|v| !v.is_finite()) {
+        return Err(MaterialError::InvalidDeformation { det_f: j });
+    }
+    let fp_inv = fp.try_inverse().ok_or(MaterialError::InvalidDeformation { det_f: fp.determinant() })?;
+    let fe = f * fp_inv;
+    let ce = fe.transpose() * fe;
+    let eig = SymmetricEigen::new(ce);
+    let lambda = eig.eigenvalues;
+    if lambda.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
+        return Err(MaterialError::InvalidDeformation { det_f: j });
+    }
+    let e = lambda.map(|l| 0.5 * l.ln());
+    Ok(Trial { fe, lambda, axes: eig.eigenvectors, e, j })
+}
+
+/// Volumetric / deviatoric split of principal values: `(trace, deviator)`.
+#[inline]
+pub(crate) fn split(v: &Vector3<f64>) -> (f64, Vector3<f64>) {
+    let tr = v.sum();
+    (tr, v - Vector3::repeat(tr / 3.0))
+}
+
+/// Algorithm 3 step 4 and the push-forward: from the principal log-space stress `t` and the
+/// principal plastic increment `deps_p`, return `(sigma, F^p_{k+1})`.
+pub(crate) fn finish(tr: &Trial, t: &Vector3<f64>, deps_p: &Vector3<f64>, fp: &Mat3) -> (Mat3, Mat3) {
+    let mut tau = Mat3::zeros();
+    let mut dfp = Mat3::zeros();
+    for a in 0..3 {
+        let na = tr.axes.column(a);
+        let m = tr.fe * na;
+        tau += (m * m.transpose()) * (t[a] / tr.lambda[a]);
+        dfp += (na * na.transpose()) * deps_p[a].exp();
+    }
+    (tau / tr.j, dfp * fp)
+}
+
+/// Function of a symmetric tensor through its eigen-decomposition.
+pub fn sym_map(m: &Mat3, g: impl Fn(f64) -> f64) -> Mat3 {
+    let eig = SymmetricEigen::new(0.5 * (m + m.transpose()));
+    let mut out = Mat3::zeros();
+    for a in 0..3 {
+        let na = eig.eigenvectors.column(a);
+        out += (na * na.transpose()) * g(eig.eigenvalues[a]);
+    }
+    out
+}
+
+/// Logarithm of a symmetric positive definite tensor.
+pub fn log_sym(m: &Mat3) -> Mat3 {
+    sym_map(m, f64::ln)
+}
+
+/// Exponential of a symmetric tensor.
+pub fn exp_sym(m: &Mat3) -> Mat3 {
+    sym_map(m, f64::exp)
+}

@@ -1,0 +1,132 @@
+//! [`Simulation`]: a scene run from start to end time, with the history of energies and results
+//! and the summary the command line prints.
+
+use crate::integrator::{Model, StepError};
+use crate::observe::{ResultValue, Tracker};
+use crate::scene::{Scene, SceneError};
+use serde::Serialize;
+use std::time::Instant;
+use thiserror::Error;
+
+/// Why a run stopped early.
+#[derive(Debug, Error)]
+pub enum RunError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Step(#[from] StepError),
+    #[error("stopped after solver.max_steps = {0} steps before reaching solver.end_time")]
+    MaxSteps(u64),
+}
+
+/// One row of the time history.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HistoryRow {
+    pub step: u64,
+    /// \[s\]
+    pub time: f64,
+    /// \[s\]
+    pub dt: f64,
+    /// \[J/m\]
+    pub kinetic: f64,
+    /// \[J/m\]
+    pub internal: f64,
+    /// \[J/m\]
+    pub external: f64,
+    /// \[J/m\]
+    pub damping: f64,
+    pub kinetic_to_internal: f64,
+    /// Instantaneous value of every result, in scene order.
+    pub results: Vec<f64>,
+}
+
+/// The summary of a finished run (the CLI's `--json` object).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    pub scene: String,
+    pub results: Vec<ResultValue>,
+    pub wall_time_s: f64,
+    pub steps: u64,
+    pub nodes: usize,
+    pub material_points: usize,
+}
+
+/// A scene being run.
+#[derive(Debug, Clone)]
+pub struct Simulation {
+    pub scene: Scene,
+    pub model: Model,
+    pub trackers: Vec<Tracker>,
+    pub history: Vec<HistoryRow>,
+    wall: f64,
+}
+
+impl Simulation {
+    /// Build the model of a scene.
+    pub fn new(scene: Scene) -> Result<Self, RunError> {
+        let model = scene.build()?;
+        let trackers = scene.result.iter().map(|r| Tracker::new(r.clone(), &model)).collect();
+        let mut s = Self { scene, model, trackers, history: Vec::new(), wall: 0.0 };
+        s.record();
+        Ok(s)
+    }
+
+    fn record(&mut self) {
+        let m = &self.model;
+        let e = &m.energies;
+        self.history.push(HistoryRow {
+            step: m.step,
+            time: m.time,
+            dt: m.last.dt,
+            kinetic: e.kinetic,
+            internal: e.internal,
+            external: e.external,
+            damping: e.damping,
+            kinetic_to_internal: e.kinetic_to_internal(),
+            results: self.trackers.iter().map(|t| t.current(m)).collect(),
+        });
+    }
+
+    /// Run to `solver.end_time`, calling `progress(model)` after every step.
+    pub fn run(&mut self, mut progress: impl FnMut(&Model)) -> Result<Summary, RunError> {
+        let start = Instant::now();
+        let end = self.scene.solver.end_time;
+        let every = self.scene.output.history_every;
+        let result = loop {
+            if self.model.time >= end * (1.0 - 1e-12) {
+                break Ok(());
+            }
+            if self.model.step >= self.scene.solver.max_steps {
+                break Err(RunError::MaxSteps(self.scene.solver.max_steps));
+            }
+            let dt_stable = self.model.stable_dt();
+            let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - self.model.time);
+            if let Err(e) = self.model.step_dt(dt) {
+                break Err(e.into());
+            }
+            let last = self.model.time >= end * (1.0 - 1e-12);
+            for t in &mut self.trackers {
+                t.observe(&self.model, last);
+            }
+            if last || (every > 0 && self.model.step.is_multiple_of(every)) {
+                self.record();
+            }
+            progress(&self.model);
+        };
+        self.wall += start.elapsed().as_secs_f64();
+        result?;
+        Ok(self.summary())
+    }
+
+    /// The summary now.
+    pub fn summary(&self) -> Summary {
+        Summary {
+            scene: self.scene.name.clone(),
+            results: self.trackers.iter().map(|t| t.result()).collect(),
+            wall_time_s: self.wall,
+            steps: self.model.step,
+            nodes: self.model.nodes.x.len(),
+            material_points: self.model.points.x.len(),
+        }
+    }
+}
