@@ -133,7 +133,10 @@ pub struct MeshSpec {
     /// Rectangle lower-left corner \[m\]. Default (0, 0).
     #[serde(default)]
     pub origin: [f64; 2],
-    /// Cells per side of an F-bar patch. Default 2.
+    /// Cells per side of an F-bar patch (a triangle pair counts as one cell). Default 1: the two
+    /// triangles of a quad, or one quad (no averaging for quads). Larger patches leave volumetric
+    /// modes inside the patch that cost no energy once the deviatoric stiffness is gone (perfect
+    /// plasticity): a J2 block in plane-strain compression then yields 30% low.
     #[serde(default = "default_patch")]
     pub fbar_patch: usize,
 }
@@ -142,7 +145,7 @@ fn default_element() -> CellKind {
     CellKind::Quad
 }
 fn default_patch() -> usize {
-    2
+    1
 }
 
 /// The material of the body.
