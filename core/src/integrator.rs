@@ -257,10 +257,20 @@ pub struct Model {
     m_prev: Vec<f64>,
 }
 
-/// Nodal spacing of a cell for `beta = gamma / h^2`: the mean edge length \[m\].
+/// Nodal spacing of a cell for `beta = gamma / h^2`: the shortest edge \[m\]. On stretched cells
+/// (Cook's panel: 6 mm by 2 mm at the loaded edge) a mean spacing makes the support span many
+/// nodes in the fine direction, and the LME functions then smooth a zig-zag of the boundary nodes
+/// away: a near-zero-energy mode that the edge load excites.
 fn cell_spacing(x: &[Vec2], idx: &[u32]) -> f64 {
     let n = idx.len();
-    (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64
+    match std::env::var("OTM_SPACING").as_deref() {
+        Ok("mean") => (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64,
+        Ok("area") => {
+            let a = crate::discretization::polygon_area(x, idx);
+            if n == 3 { (2.0 * a).sqrt() } else { a.sqrt() }
+        }
+        _ => (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).fold(f64::INFINITY, f64::min),
+    }
 }
 
 impl Model {
@@ -514,10 +524,25 @@ impl Model {
         fe.iter_mut().for_each(|v| *v = Vec2::zeros());
         let g = self.settings.gravity;
         let has_g = g.norm_squared() > 0.0;
+        let fbar_on = self.settings.fbar;
         for p in 0..self.points.x.len() {
             let s = &self.points.shape[p];
             let sig = &self.points.stress[p];
             let v = self.points.vol[p];
+            // F-bar force consistent with the energy (section 2.2): the pressure of sigma(Fbar)
+            // acts on the point's own volume v = J V0 (the patch energy V_patch U(Jbar) varies as
+            // p_bar sum dv), while the deviatoric Kirchhoff stress acts on V0, i.e. the Cauchy
+            // deviator of sigma(Fbar) = tau / Jbar is scaled by Jbar / J. Using sigma(Fbar) on v
+            // as it stands does work on intra-patch volume modes that no energy accounts for, and
+            // near incompressibility those modes grow until a cell collapses.
+            let sig = if fbar_on {
+                let r = self.jbar[self.points.patch[p] as usize] / self.jac[p];
+                let pm = sig.trace() / 3.0;
+                let dev = sig - Mat3::identity() * pm;
+                Mat3::identity() * pm + dev * r
+            } else {
+                *sig
+            };
             let (sxx, sxy, syy) = (sig[(0, 0)] * v, sig[(0, 1)] * v, sig[(1, 1)] * v);
             let syx = sig[(1, 0)] * v;
             for (&a, gr) in s.ids.iter().zip(&s.grad) {
@@ -579,9 +604,6 @@ impl Model {
     }
 
     fn step_with(&mut self, dt: f64, dt_stable: f64) -> Result<StepReport, StepError> {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(StepError::InvalidTimeStep { dt });
-        }
         if dt_stable.is_nan() || dt_stable < self.settings.dt_collapse * self.dt_initial {
             return Err(StepError::StepCollapse {
                 step: self.step + 1,
@@ -589,6 +611,9 @@ impl Model {
                 dt_stable,
                 dt_initial: self.dt_initial,
             });
+        }
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(StepError::InvalidTimeStep { dt });
         }
         let t1 = self.time + dt;
         let step = self.step + 1;

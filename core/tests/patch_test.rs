@@ -1,0 +1,64 @@
+//! Patch test (BENCHMARKS.md): a linear displacement field imposed on every node gives the same
+//! deformation gradient at every material point, interior and boundary, to round-off. This holds
+//! only if the LME functions reproduce linear fields (sum N_a x_a = x, sum x_a (x) grad N_a = I).
+
+use otm_core::boundary::{PrescribedMotion, TimeLaw};
+use otm_core::discretization::{CellKind, Mesh};
+use otm_core::integrator::{Model, Settings};
+use otm_core::material::neo_hookean::NeoHookean;
+use otm_core::material::MaterialModel;
+use otm_core::{Mat3, Vec2};
+
+fn model(kind: CellKind) -> Model {
+    let mesh = Mesh::rectangle(Vec2::new(-0.3, 0.1), 1.0, 0.7, 9, 6, kind, 1);
+    let n = mesh.cells.len();
+    let mat = MaterialModel::NeoHookean(NeoHookean::new(1e6, 0.3).unwrap());
+    let settings = Settings { fbar: false, remap: false, ..Settings::default() };
+    Model::new(mesh, vec![mat], &[1000.0], vec![0; n], vec![0; n], settings).unwrap()
+}
+
+fn impose_linear(m: &mut Model, a: [[f64; 2]; 2], duration: f64) {
+    for node in 0..m.nodes.x0.len() {
+        let x = m.nodes.x0[node];
+        for c in 0..2 {
+            m.add_prescribed(PrescribedMotion {
+                nodes: vec![node as u32],
+                component: c,
+                amplitude: a[c][0] * x.x + a[c][1] * x.y,
+                law: TimeLaw::Linear,
+                duration,
+            });
+        }
+    }
+}
+
+#[test]
+fn linear_field_gives_uniform_deformation_gradient() {
+    for kind in [CellKind::Tri, CellKind::Quad] {
+        let mut m = model(kind);
+        let a = [[0.02, -0.013], [0.031, -0.017]];
+        let t_end = 1e-3;
+        impose_linear(&mut m, a, t_end);
+        m.initialize().unwrap();
+        // Several steps along the linear path: each increment is linear in the current positions.
+        let steps = 5;
+        for _ in 0..steps {
+            m.step_dt(t_end / steps as f64).unwrap();
+        }
+        let expected = Mat3::new(1.0 + a[0][0], a[0][1], 0.0, a[1][0], 1.0 + a[1][1], 0.0, 0.0, 0.0, 1.0);
+        let mut worst: f64 = 0.0;
+        for (p, f) in m.points.f.iter().enumerate() {
+            let err = (f - expected).abs().max();
+            worst = worst.max(err);
+            // Positions follow the same map.
+            let x0 = m.points.x0[p];
+            let x = x0 + Vec2::new(a[0][0] * x0.x + a[0][1] * x0.y, a[1][0] * x0.x + a[1][1] * x0.y);
+            assert!((m.points.x[p] - x).norm() < 1e-12, "{kind:?} point {p}: position {:?} vs {:?}", m.points.x[p], x);
+        }
+        println!("{kind:?}: max |F - (I + A)| over {} points = {worst:.2e}", m.points.f.len());
+        assert!(worst < 1e-12, "{kind:?}: patch test error {worst:e}");
+        // The boundary points (cells touching the boundary) are included above; make it explicit.
+        let boundary = m.mesh.boundary_edges();
+        assert!(!boundary.is_empty());
+    }
+}

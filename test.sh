@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The one command that runs every check: formatting, lints with warnings denied, and all tests
+# (release mode: the physics tests run coarse models and need optimised code).
+# Usage: ./test.sh            (from a fresh clone; installs nothing system-wide)
+set -euo pipefail
+cd "$(dirname "$0")"
+export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy (warnings denied)"
+cargo clippy --workspace --all-targets --release -- -D warnings
+echo "== cargo test (release)"
+mkdir -p target
+set +e
+cargo test --workspace --release -- --nocapture > target/test-output.txt 2>&1
+rc=$?
+set -e
+grep -E "^(test |     Running|test result)|^(fbar|Tri|Quad|cook|footing|rubber|[a-z_]+:) " target/test-output.txt || true
+if [ $rc -ne 0 ]; then
+  tail -50 target/test-output.txt
+  echo "TESTS FAILED (exit $rc; full output in target/test-output.txt)"
+  exit $rc
+fi
+grep "test result" target/test-output.txt | awk '{p+=$4; f+=$6} END {print "== all tests: " p " passed, " f " failed"}'
