@@ -21,6 +21,7 @@
 //! The core links no I/O-heavy dependency: nalgebra, serde, toml, rayon and thiserror only.
 
 pub mod boundary;
+pub mod cosim;
 pub mod discretization;
 pub mod error;
 pub mod fbar;

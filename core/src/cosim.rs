@@ -1,0 +1,453 @@
+//! The co-simulation face of a run: a scene driven in lockstep by an outside program.
+//!
+//! A [`CoSim`] wraps a [`Model`] built from a [`Scene`]. The outside program sets named inputs
+//! ([`CoSim::set_input`]), advances to a communication time ([`CoSim::advance`]), reads named
+//! outputs ([`CoSim::output`]) and copies fields out ([`CoSim::copy_field`]); it may save and
+//! restore the whole state ([`CoSim::save_state`], [`CoSim::restore_state`]) and start over
+//! ([`CoSim::reset`]).
+//!
+//! # The footing
+//! The footing is the scene's first `[[prescribed]]` entry, which must act on component `y`. In
+//! co-simulation its time law is replaced by the externally driven settlement:
+//!
+//! * input `footing.settlement` \[m, positive down\] is the settlement the footing reaches at the
+//!   end of the next [`CoSim::advance`]. It holds until set again. Its value at the start is the
+//!   scene law at `t = 0` (0 for every law but `constant`).
+//! * across an advance from `t0` to `t1` the settlement is interpolated linearly between its value
+//!   at `t0` and the input, and imposed on the footing nodes at the end of every substep.
+//! * the footing motion is imposed as a [`TimeLaw::Constant`] law whose amplitude is updated before
+//!   every substep. The prescribed nodal velocity and acceleration are therefore 0 (the positions,
+//!   hence strains and stresses, are exact): the kinetic energy leaves out the footing nodes and
+//!   the reaction leaves out their inertia `m_a a_a` (for the strip footing with u = 0.04 (t/4)^2
+//!   that is about 1e-5 of the reaction). A run driven by the scene's own law (the CLI) imposes
+//!   the same positions only where the substep ends coincide and the law is linear between
+//!   communication points; elsewhere the difference is the interpolation error of the input.
+//! * input `footing.load` (load control) is not supported yet: setting it is an error.
+//!
+//! # Substeps
+//! An advance never takes a step longer than the stable step (or `solver.dt` where the scene fixes
+//! one): with `n = ceil(remaining / dt_stable)` it takes `remaining / n`, recomputing the stable
+//! step before every substep as the body deforms, and lands exactly on the target time.
+//!
+//! Results do not depend on the number of threads: the parallel loops of the solver reduce in a
+//! fixed order. Two [`CoSim`]s share nothing but rayon's global thread pool.
+
+use crate::boundary::TimeLaw;
+use crate::integrator::{Model, StepError};
+use crate::observe;
+use crate::scene::{bbox_size, Components, Region, ResultKind, Scene, SceneError};
+use std::path::Path;
+use thiserror::Error;
+
+/// Input names accepted by [`CoSim::set_input`].
+pub const INPUTS: &[&str] = &["footing.settlement", "footing.load"];
+
+/// Output names accepted by [`CoSim::output`].
+pub const OUTPUTS: &[&str] = &[
+    "footing.reaction",
+    "footing.displacement",
+    "soil.max_plastic_strain",
+    "solver.substeps",
+    "solver.stable_dt",
+    "solver.kinetic_to_internal",
+];
+
+/// Field names accepted by [`CoSim::field_len`] and [`CoSim::copy_field`].
+pub const FIELDS: &[&str] = &["points.position", "points.pressure", "points.plastic_strain", "nodes.position"];
+
+/// Why a co-simulation call failed.
+#[derive(Debug, Error)]
+pub enum CoSimError {
+    #[error(transparent)]
+    Scene(#[from] SceneError),
+    #[error(transparent)]
+    Step(#[from] StepError),
+    #[error("the scene has no footing: {0}")]
+    Footing(String),
+    #[error("unknown input `{name}` (known: {})", INPUTS.join(", "))]
+    UnknownInput { name: String },
+    #[error("unknown output `{name}` (known: {})", OUTPUTS.join(", "))]
+    UnknownOutput { name: String },
+    #[error("unknown field `{name}` (known: {})", FIELDS.join(", "))]
+    UnknownField { name: String },
+    #[error("{name} = {value}: must be finite")]
+    NonFinite { name: String, value: f64 },
+    #[error("cannot advance to t = {target:e} s: the run is at t = {time:e} s and time does not go backwards")]
+    TimeBackwards { time: f64, target: f64 },
+    #[error("{0} is not supported yet")]
+    Unsupported(String),
+    #[error("field `{name}` has {needed} values; the buffer holds {got}")]
+    BufferTooShort { name: String, needed: usize, got: usize },
+    #[error("stopped after solver.max_steps = {0} steps")]
+    MaxSteps(u64),
+    #[error("the state belongs to another model ({what}: {got}, this model: {expected})")]
+    StateMismatch { what: &'static str, got: usize, expected: usize },
+    #[error("an earlier step failed ({0}); restore a saved state or reset before advancing")]
+    Failed(String),
+}
+
+/// The footing of the scene as the co-simulation drives it.
+#[derive(Debug, Clone)]
+struct Footing {
+    /// Index into `model.prescribed`.
+    motion: usize,
+    /// Region of the scene's `[[prescribed]]` entry.
+    region: Region,
+    /// Displacement component (1 = y).
+    component: usize,
+    /// `footing.reaction = scale * sum of support forces on the footing nodes`.
+    reaction_scale: f64,
+}
+
+/// A whole co-simulation state: the model and the driver's memory. Restoring it gives the same
+/// numbers to the last bit.
+#[derive(Debug, Clone)]
+pub struct CoSimState {
+    model: Model,
+    settlement: f64,
+    settlement_input: f64,
+    substeps: u64,
+    failed: Option<String>,
+}
+
+impl CoSimState {
+    /// Time of the state \[s\].
+    pub fn time(&self) -> f64 {
+        self.model.time
+    }
+}
+
+/// A scene run in lockstep with an outside program.
+#[derive(Debug, Clone)]
+pub struct CoSim {
+    scene: Scene,
+    footing: Footing,
+    initial: Box<CoSimState>,
+    state: CoSimState,
+}
+
+impl CoSim {
+    /// Build the co-simulation of a scene.
+    pub fn new(scene: Scene) -> Result<Self, CoSimError> {
+        let Some(p) = scene.prescribed.first() else {
+            return Err(CoSimError::Footing("the footing is the first [[prescribed]] entry and there is none".into()));
+        };
+        if p.component.index() != 1 {
+            return Err(CoSimError::Footing("the first [[prescribed]] entry must act on component \"y\"".into()));
+        }
+        // Initial settlement: the scene law at t = 0, positive down.
+        let u0 = p.displacement * p.law.eval(0.0, p.duration).0;
+        let mut driven = scene.clone();
+        driven.prescribed[0].law = TimeLaw::Constant;
+        driven.prescribed[0].displacement = u0;
+        let model = driven.build()?;
+        // Scene::build adds one motion per fixed component, then the [[prescribed]] entries.
+        let motion: usize = scene
+            .fixed
+            .iter()
+            .map(|f| match f.components {
+                Components::X | Components::Y => 1,
+                Components::Xy => 2,
+            })
+            .sum();
+        let region = p.region.clone();
+        let tol = 1e-9 * bbox_size(&model.nodes.x0);
+        let found = model.prescribed.get(motion).is_some_and(|m| {
+            m.component == 1
+                && !m.nodes.is_empty()
+                && m.nodes.iter().all(|&a| region.contains(model.nodes.x0[a as usize], tol))
+        });
+        if !found {
+            return Err(CoSimError::Footing("cannot find the footing motion in the built model".into()));
+        }
+        let reaction_scale = footing_reaction_scale(&scene, &model, &region);
+        let state = CoSimState { model, settlement: -u0, settlement_input: -u0, substeps: 0, failed: None };
+        Ok(Self {
+            scene,
+            footing: Footing { motion, region, component: 1, reaction_scale },
+            initial: Box::new(state.clone()),
+            state,
+        })
+    }
+
+    /// Parse a scene from TOML text with `KEY=VALUE` overrides (as `otm run --set`) and build it.
+    pub fn from_toml_with(text: &str, sets: &[(String, String)]) -> Result<Self, CoSimError> {
+        Self::new(Scene::from_toml_with(text, sets)?)
+    }
+
+    /// Read a scene file with `KEY=VALUE` overrides and build it.
+    pub fn from_file_with(path: &Path, sets: &[(String, String)]) -> Result<Self, CoSimError> {
+        Self::new(Scene::from_file_with(path, sets)?)
+    }
+
+    /// The scene as given (with its own footing law, which the co-simulation does not use).
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The model now.
+    pub fn model(&self) -> &Model {
+        &self.state.model
+    }
+
+    /// Time \[s\].
+    pub fn time(&self) -> f64 {
+        self.state.model.time
+    }
+
+    /// The factor from the sum of the support forces on the footing nodes (component y) to
+    /// `footing.reaction`: the scale of the scene's reaction result on the footing region, or
+    /// -2 for a half model (the footing touches the symmetry line x = x_min, fixed in x), -1 otherwise.
+    pub fn reaction_scale(&self) -> f64 {
+        self.footing.reaction_scale
+    }
+
+    /// Set an input for the next [`advance`](Self::advance): `footing.settlement` \[m, positive
+    /// down\]. `footing.load` is not supported yet.
+    pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), CoSimError> {
+        if !INPUTS.contains(&name) {
+            return Err(CoSimError::UnknownInput { name: name.into() });
+        }
+        if !value.is_finite() {
+            return Err(CoSimError::NonFinite { name: name.into(), value });
+        }
+        match name {
+            "footing.settlement" => {
+                self.state.settlement_input = value;
+                Ok(())
+            }
+            _ => Err(CoSimError::Unsupported(format!(
+                "input `{name}` (load control of the footing); this scene's footing is displacement controlled: set footing.settlement"
+            ))),
+        }
+    }
+
+    /// Advance to `t_target` \[s\], sub-cycling the stable step, with the settlement interpolated
+    /// linearly from its value now to the input. `t_target` equal to the time now does nothing.
+    /// After a step error the state is that of the failed step: further advances are refused until
+    /// [`restore_state`](Self::restore_state) or [`reset`](Self::reset).
+    pub fn advance(&mut self, t_target: f64) -> Result<(), CoSimError> {
+        if !t_target.is_finite() {
+            return Err(CoSimError::NonFinite { name: "t_target".into(), value: t_target });
+        }
+        if let Some(e) = &self.state.failed {
+            return Err(CoSimError::Failed(e.clone()));
+        }
+        let t0 = self.state.model.time;
+        if t_target < t0 {
+            return Err(CoSimError::TimeBackwards { time: t0, target: t_target });
+        }
+        self.state.substeps = 0;
+        if t_target == t0 {
+            return Ok(());
+        }
+        let (u0, u1) = (self.state.settlement, self.state.settlement_input);
+        let span = t_target - t0;
+        let max_steps = self.scene.solver.max_steps;
+        let dt_fixed = self.scene.solver.dt;
+        let sign = -1.0; // settlement positive down, the footing moves along -y
+        let st = &mut self.state;
+        while st.model.time < t_target {
+            if st.model.step >= max_steps {
+                return Err(CoSimError::MaxSteps(max_steps));
+            }
+            let dt_max = dt_fixed.unwrap_or_else(|| st.model.stable_dt());
+            let remaining = t_target - st.model.time;
+            let n = (remaining / dt_max).ceil().max(1.0);
+            let (dt, t_end) = if n <= 1.0 { (remaining, t_target) } else { (remaining / n, st.model.time + remaining / n) };
+            let u = u0 + (u1 - u0) * ((t_end - t0) / span);
+            let m = &mut st.model.prescribed[self.footing.motion];
+            m.law = TimeLaw::Constant;
+            m.amplitude = sign * u;
+            if let Err(e) = st.model.step_dt(dt) {
+                st.failed = Some(e.to_string());
+                return Err(e.into());
+            }
+            st.substeps += 1;
+            if n <= 1.0 {
+                st.model.time = t_target;
+            }
+        }
+        st.settlement = u1;
+        Ok(())
+    }
+
+    /// A named output now (see [`OUTPUTS`]):
+    /// `footing.reaction` \[N/m, whole footing, positive when the soil pushes the footing up\],
+    /// `footing.displacement` \[m, positive down, mean over the footing nodes\],
+    /// `soil.max_plastic_strain` \[1\], `solver.substeps` (substeps of the last advance),
+    /// `solver.stable_dt` \[s, the stable step now\], `solver.kinetic_to_internal` \[1\].
+    pub fn output(&self, name: &str) -> Result<f64, CoSimError> {
+        let m = &self.state.model;
+        let c = self.footing.component;
+        Ok(match name {
+            "footing.reaction" => self.footing.reaction_scale * observe::reaction(m, &self.footing.region, c),
+            "footing.displacement" => {
+                let nodes = &m.prescribed[self.footing.motion].nodes;
+                let sum: f64 = nodes.iter().map(|&a| m.nodes.x[a as usize][c] - m.nodes.x0[a as usize][c]).sum();
+                -sum / nodes.len() as f64
+            }
+            "soil.max_plastic_strain" => m.points.hist.iter().map(|h| h.eps_p).fold(0.0, f64::max),
+            "solver.substeps" => self.state.substeps as f64,
+            "solver.stable_dt" => m.stable_dt(),
+            "solver.kinetic_to_internal" => m.energies.kinetic_to_internal(),
+            _ => return Err(CoSimError::UnknownOutput { name: name.into() }),
+        })
+    }
+
+    /// Number of values of a field (see [`FIELDS`]): positions are interleaved x, y.
+    pub fn field_len(&self, name: &str) -> Result<usize, CoSimError> {
+        let m = &self.state.model;
+        Ok(match name {
+            "points.position" => 2 * m.points.x.len(),
+            "points.pressure" | "points.plastic_strain" => m.points.x.len(),
+            "nodes.position" => 2 * m.nodes.x.len(),
+            _ => return Err(CoSimError::UnknownField { name: name.into() }),
+        })
+    }
+
+    /// Copy a field into the start of `buf` and return the number of values written:
+    /// `points.position` \[m, x0 y0 x1 y1 ...\], `points.pressure` \[Pa, positive in compression\],
+    /// `points.plastic_strain` \[1, 0 for an elastic soil\], `nodes.position` \[m, interleaved\].
+    pub fn copy_field(&self, name: &str, buf: &mut [f64]) -> Result<usize, CoSimError> {
+        let needed = self.field_len(name)?;
+        if buf.len() < needed {
+            return Err(CoSimError::BufferTooShort { name: name.into(), needed, got: buf.len() });
+        }
+        let m = &self.state.model;
+        let out = &mut buf[..needed];
+        match name {
+            "points.position" | "nodes.position" => {
+                let x = if name == "points.position" { &m.points.x } else { &m.nodes.x };
+                for (o, p) in out.chunks_exact_mut(2).zip(x) {
+                    o[0] = p.x;
+                    o[1] = p.y;
+                }
+            }
+            "points.pressure" => {
+                for (o, s) in out.iter_mut().zip(&m.points.stress) {
+                    *o = -s.trace() / 3.0;
+                }
+            }
+            _ => {
+                if m.points.hist.is_empty() {
+                    out.fill(0.0);
+                } else {
+                    for (o, h) in out.iter_mut().zip(&m.points.hist) {
+                        *o = h.eps_p;
+                    }
+                }
+            }
+        }
+        Ok(needed)
+    }
+
+    /// A copy of the whole state (model, settlement now and pending input, substep count).
+    pub fn save_state(&self) -> CoSimState {
+        self.state.clone()
+    }
+
+    /// Go back to a saved state of this co-simulation (or of one built from the same scene).
+    pub fn restore_state(&mut self, state: &CoSimState) -> Result<(), CoSimError> {
+        let (m, s) = (&self.state.model, &state.model);
+        for (what, got, expected) in [
+            ("nodes", s.nodes.x.len(), m.nodes.x.len()),
+            ("material points", s.points.x.len(), m.points.x.len()),
+            ("prescribed motions", s.prescribed.len(), m.prescribed.len()),
+        ] {
+            if got != expected {
+                return Err(CoSimError::StateMismatch { what, got, expected });
+            }
+        }
+        self.state = state.clone();
+        Ok(())
+    }
+
+    /// Back to the state right after construction.
+    pub fn reset(&mut self) {
+        self.state = (*self.initial).clone();
+    }
+}
+
+/// See [`CoSim::reaction_scale`].
+fn footing_reaction_scale(scene: &Scene, model: &Model, region: &Region) -> f64 {
+    for r in &scene.result {
+        if let ResultKind::Reaction { region: rr, component, scale } = &r.kind {
+            if rr == region && component.index() == 1 {
+                return *scale;
+            }
+        }
+    }
+    let x0 = &model.nodes.x0;
+    let tol = 1e-9 * bbox_size(x0);
+    let xmin = x0.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+    let on_axis: Vec<usize> = (0..x0.len()).filter(|&a| (x0[a].x - xmin).abs() <= tol).collect();
+    let footing_on_axis = on_axis.iter().any(|&a| region.contains(x0[a], tol));
+    let axis_fixed_x = !on_axis.is_empty() && on_axis.iter().all(|&a| model.nodes.prescribed[a][0]);
+    if footing_on_axis && axis_fixed_x {
+        -2.0
+    } else {
+        -1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn footing(end: f64) -> CoSim {
+        let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scenes/footing_vm.toml"))
+            .expect("footing_vm scene");
+        let sets = [("mesh.divisions".to_string(), "6".to_string()), ("solver.end_time".to_string(), end.to_string())];
+        CoSim::from_toml_with(&text, &sets).expect("footing builds")
+    }
+
+    #[test]
+    fn names_and_values_are_checked() {
+        let mut c = footing(1.0);
+        assert!(matches!(c.set_input("footing.nope", 1.0), Err(CoSimError::UnknownInput { .. })));
+        assert!(matches!(c.set_input("footing.settlement", f64::NAN), Err(CoSimError::NonFinite { .. })));
+        assert!(matches!(c.set_input("footing.load", 1.0), Err(CoSimError::Unsupported(_))));
+        assert!(matches!(c.output("nope"), Err(CoSimError::UnknownOutput { .. })));
+        assert!(matches!(c.field_len("nope"), Err(CoSimError::UnknownField { .. })));
+        let n = c.field_len("points.position").unwrap();
+        assert!(matches!(c.copy_field("points.position", &mut vec![0.0; n - 1]), Err(CoSimError::BufferTooShort { .. })));
+        c.advance(1e-3).unwrap();
+        assert!(matches!(c.advance(5e-4), Err(CoSimError::TimeBackwards { .. })));
+        assert_eq!(c.reaction_scale(), -2.0);
+    }
+
+    #[test]
+    fn advance_lands_on_the_target_and_imposes_the_settlement() {
+        let mut c = footing(1.0);
+        let dt = c.output("solver.stable_dt").unwrap();
+        c.set_input("footing.settlement", 1e-4).unwrap();
+        c.advance(10.5 * dt).unwrap();
+        assert_eq!(c.time(), 10.5 * dt);
+        assert!(c.output("solver.substeps").unwrap() >= 11.0);
+        assert!((c.output("footing.displacement").unwrap() - 1e-4).abs() < 1e-15);
+        assert!(c.output("footing.reaction").unwrap() > 0.0, "pushing down, the soil pushes back");
+    }
+
+    #[test]
+    fn save_restore_and_reset_are_bit_exact() {
+        let mut c = footing(1.0);
+        let dt = c.output("solver.stable_dt").unwrap();
+        c.set_input("footing.settlement", 1e-4).unwrap();
+        c.advance(5.0 * dt).unwrap();
+        let s = c.save_state();
+        let run = |c: &mut CoSim| {
+            c.set_input("footing.settlement", 3e-4).unwrap();
+            c.advance(12.0 * dt).unwrap();
+            OUTPUTS.iter().map(|n| c.output(n).unwrap().to_bits()).collect::<Vec<_>>()
+        };
+        let a = run(&mut c);
+        c.restore_state(&s).unwrap();
+        assert_eq!(run(&mut c), a);
+        c.reset();
+        assert_eq!(c.time(), 0.0);
+        c.set_input("footing.settlement", 1e-4).unwrap();
+        c.advance(5.0 * dt).unwrap();
+        assert_eq!(run(&mut c), a);
+    }
+}
