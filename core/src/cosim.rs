@@ -254,7 +254,8 @@ impl CoSim {
             let dt_max = dt_fixed.unwrap_or_else(|| st.model.stable_dt());
             let remaining = t_target - st.model.time;
             let n = (remaining / dt_max).ceil().max(1.0);
-            let (dt, t_end) = if n <= 1.0 { (remaining, t_target) } else { (remaining / n, st.model.time + remaining / n) };
+            let (dt, t_end) =
+                if n <= 1.0 { (remaining, t_target) } else { (remaining / n, st.model.time + remaining / n) };
             let u = u0 + (u1 - u0) * ((t_end - t0) / span);
             let m = &mut st.model.prescribed[self.footing.motion];
             m.law = TimeLaw::Constant;
@@ -411,7 +412,10 @@ mod tests {
         assert!(matches!(c.output("nope"), Err(CoSimError::UnknownOutput { .. })));
         assert!(matches!(c.field_len("nope"), Err(CoSimError::UnknownField { .. })));
         let n = c.field_len("points.position").unwrap();
-        assert!(matches!(c.copy_field("points.position", &mut vec![0.0; n - 1]), Err(CoSimError::BufferTooShort { .. })));
+        assert!(matches!(
+            c.copy_field("points.position", &mut vec![0.0; n - 1]),
+            Err(CoSimError::BufferTooShort { .. })
+        ));
         c.advance(1e-3).unwrap();
         assert!(matches!(c.advance(5e-4), Err(CoSimError::TimeBackwards { .. })));
         assert_eq!(c.reaction_scale(), -2.0);

@@ -163,9 +163,9 @@ fn parse_overrides(text: &str) -> Res<Vec<(String, String)>> {
         .map(str::trim)
         .filter(|l| !l.is_empty() && !l.starts_with('#'))
         .map(|l| {
-            l.split_once('=').map(|(k, v)| (k.trim().to_string(), v.trim().to_string())).ok_or_else(|| {
-                Fail(OtmStatus::OTM_ERR_INVALID_VALUE, format!("override `{l}`: expected KEY=VALUE"))
-            })
+            l.split_once('=')
+                .map(|(k, v)| (k.trim().to_string(), v.trim().to_string()))
+                .ok_or_else(|| Fail(OtmStatus::OTM_ERR_INVALID_VALUE, format!("override `{l}`: expected KEY=VALUE")))
         })
         .collect()
 }
