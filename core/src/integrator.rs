@@ -20,7 +20,7 @@
 //! and when.
 
 use crate::boundary::{PrescribedMotion, Traction};
-use crate::discretization::{cell_length, Mesh};
+use crate::discretization::Mesh;
 use crate::fbar::{self, Kinematics};
 use crate::lme::{self, LmeError, LmeParams, LmePath};
 use crate::material::{Material, MaterialError, MaterialModel, PlasticHistory, UpdateInput};
@@ -28,6 +28,10 @@ use crate::neighbors::{support_radius, CellGrid};
 use crate::{Mat3, Vec2};
 use rayon::prelude::*;
 use thiserror::Error;
+
+/// Smallest number of material points a rayon task takes: below a few hundred points the
+/// scheduling costs more than the work.
+const MIN_CHUNK: usize = 256;
 
 /// Solver settings; every field documents its unit and default.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,7 +49,8 @@ pub struct Settings {
     /// Remap a point when a principal stretch relative to the last remap leaves
     /// `[1 - tol, 1 + tol]`. Default 0.2.
     pub remap_tolerance: f64,
-    /// Safety factor on the stable step (Courant number). Default 0.5.
+    /// Safety factor on the stable step of [`Model::stable_dt`]. Runs blew up at 2.0 and were stable
+    /// at 1.4 on the vibrating bar, Cook's membrane and the footing. Default 0.8.
     pub cfl: f64,
     /// A fixed time step \[s\] instead of the stable one (for studies; the solver warns nobody).
     pub dt_fixed: Option<f64>,
@@ -60,6 +65,17 @@ pub struct Settings {
     /// (a collapsing step means a collapsing cell: extreme distortion or a spurious mode).
     /// Default 1e-3.
     pub dt_collapse: f64,
+    /// Coefficient `eps_s` of the cell stabilisation (not in the paper; 0 turns it off): every
+    /// background cell ties its vertices to the affine map of its own material point,
+    /// `d_a = x_a - x_p - F_p (X_a - X_p)`, with a stiffness `eps_s G A_c / h_c^2` (G the shear
+    /// modulus, A_c the cell area, h_c its shortest edge), reacted on the point's LME neighbours so
+    /// that momentum is conserved. Points at cell centres see nodal patterns that are smooth at
+    /// the scale of the support; zig-zags of the nodes are nearly invisible to them and cost
+    /// almost no energy, and with F-bar or perfect plasticity (no volumetric or deviatoric
+    /// stiffness left) loads grow them until a cell collapses. The penalty vanishes for affine
+    /// nodal motion, so its effect on smooth solutions falls as h^2; it stiffens plastic
+    /// mechanisms (G stays elastic), so plastic scenes leave it off. Default 0 (the paper's scheme).
+    pub stabilization: f64,
 }
 
 impl Default for Settings {
@@ -71,12 +87,13 @@ impl Default for Settings {
             fbar: true,
             remap: true,
             remap_tolerance: 0.2,
-            cfl: 0.5,
+            cfl: 0.8,
             dt_fixed: None,
             damping: 0.0,
             gravity: Vec2::zeros(),
             energy_tolerance: 0.25,
             dt_collapse: 1e-3,
+            stabilization: 0.0,
         }
     }
 }
@@ -94,8 +111,6 @@ pub enum StepError {
     Lme { step: u64, time: f64, point: usize, source: LmeError },
     #[error("step {step} (t = {time:.6e} s): material point {point}: {source}")]
     Material { step: u64, time: f64, point: usize, source: MaterialError },
-    #[error("step {step} (t = {time:.6e} s): node {node} has no mass (no material point in its support)")]
-    MasslessNode { step: u64, time: f64, node: usize },
     #[error("step {step} (t = {time:.6e} s): the stable time step collapsed to {dt_stable:.3e} s from {dt_initial:.3e} s at the start: a cell is collapsing (extreme distortion or a spurious mode)")]
     StepCollapse { step: u64, time: f64, dt_stable: f64, dt_initial: f64 },
     #[error("invalid time step {dt:e} s: must be finite and > 0")]
@@ -255,6 +270,12 @@ pub struct Model {
     f_ext_prev: Vec<Vec2>,
     reaction_prev: Vec<Vec2>,
     m_prev: Vec<f64>,
+    /// Gershgorin row sums per node (scratch of the stable step).
+    row_sum: Vec<f64>,
+    /// Stable step for the next step \[s\].
+    dt_stable: f64,
+    /// `G A_c / h_c^2` of every cell \[N/m^2\] for the stabilisation.
+    stab_k: Vec<f64>,
 }
 
 /// Nodal spacing of a cell for `beta = gamma / h^2`: the shortest edge \[m\]. On stretched cells
@@ -264,10 +285,16 @@ pub struct Model {
 fn cell_spacing(x: &[Vec2], idx: &[u32]) -> f64 {
     let n = idx.len();
     match std::env::var("OTM_SPACING").as_deref() {
-        Ok("mean") => (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64,
+        Ok("mean") => {
+            (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64
+        }
         Ok("area") => {
             let a = crate::discretization::polygon_area(x, idx);
-            if n == 3 { (2.0 * a).sqrt() } else { a.sqrt() }
+            if n == 3 {
+                (2.0 * a).sqrt()
+            } else {
+                a.sqrt()
+            }
         }
         _ => (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).fold(f64::INFINITY, f64::min),
     }
@@ -322,7 +349,11 @@ impl Model {
             points.body.push(cell_body[c]);
             points.h0.push(h);
             points.remaps.push(0);
-            points.shape.push(Shape { beta: settings.gamma / (h * h), ..Default::default() });
+            // beta = gamma / h^2 (eq. 6), capped so that the support always reaches the cell's own
+            // vertices (with 10% margin): the point then lies inside the hull of its neighbours.
+            let reach = cell.iter().map(|&a| (mesh.vertices[a as usize] - xc).norm()).fold(0.0, f64::max) * 1.1;
+            let beta_max = -settings.support_tolerance.ln() / (reach * reach);
+            points.shape.push(Shape { beta: (settings.gamma / (h * h)).min(beta_max), ..Default::default() });
         }
         points.patch = mesh.patch.clone();
         if materials.iter().any(|m| m.has_history()) {
@@ -354,7 +385,17 @@ impl Model {
             f_ext_prev: vec![Vec2::zeros(); nn],
             reaction_prev: vec![Vec2::zeros(); nn],
             m_prev: vec![0.0; nn],
+            stab_k: Vec::new(),
+            row_sum: vec![0.0; nn],
+            dt_stable: 0.0,
         };
+        model.stab_k = (0..np)
+            .map(|p| {
+                let cell = &model.mesh.cells[p];
+                let h = cell_spacing(&model.mesh.vertices, cell);
+                model.materials[model.points.material[p] as usize].shear_modulus() * model.points.vol0[p] / (h * h)
+            })
+            .collect();
         model.shape_functions(true)?;
         Ok(model)
     }
@@ -392,31 +433,43 @@ impl Model {
         self.reaction_prev.copy_from_slice(&self.nodes.reaction);
         self.energies.kinetic = self.kinetic_energy();
         self.energies.kinetic0 = self.energies.kinetic;
+        self.update_stable_dt();
         self.dt_initial = self.stable_dt();
         Ok(())
     }
 
-    /// Stable time step \[s\]: `cfl * min_p h_p / c_p` with the current cell size `h_p` of every
-    /// point's background cell and the p-wave speed `c_p = sqrt(M(J) / rho)` at its current density.
+    /// Stable time step \[s\] for the next step: `cfl * 2 / omega_max`, where `omega_max^2` is
+    /// bounded by Gershgorin's theorem on `M^-1 K` with the stiffness of a scalar wave equation
+    /// of modulus `M_p = K + 4G/3` (the p-wave modulus at the point's current volume):
+    /// `omega_max^2 <= max_a 1/m_a sum_p v_p M_p |grad N_a(x_p)| sum_b |grad N_b(x_p)|`.
+    /// It follows the LME functions, the current volumes and the lumped masses as the body
+    /// deforms (a light node or a steep function shortens it), and is exact for linear
+    /// elements in 1D (`dt = h / c`). Recomputed after every step.
     pub fn stable_dt(&self) -> f64 {
-        let x = &self.nodes.x;
+        self.dt_stable
+    }
+
+    fn update_stable_dt(&mut self) {
+        let rs = &mut self.row_sum;
+        rs.iter_mut().for_each(|v| *v = 0.0);
         let pts = &self.points;
-        let dt = (0..pts.x.len())
-            .into_par_iter()
-            .map(|p| {
-                let h = cell_length(x, &self.mesh.cells[p]);
-                let j = pts.vol[p] / pts.vol0[p];
-                let rho = pts.mass[p] / pts.vol[p];
-                let m = self.materials[pts.material[p] as usize].p_wave_modulus(j);
-                let c = (m / rho).sqrt();
-                if h > 0.0 {
-                    h / c
-                } else {
-                    0.0
-                }
-            })
-            .reduce(|| f64::INFINITY, f64::min);
-        self.settings.cfl * dt
+        for p in 0..pts.x.len() {
+            let s = &pts.shape[p];
+            let j = pts.vol[p] / pts.vol0[p];
+            let m = self.materials[pts.material[p] as usize].p_wave_modulus(j);
+            let g: f64 = s.grad.iter().map(|g| g.norm()).sum();
+            let w = pts.vol[p] * m * g;
+            for (&a, gr) in s.ids.iter().zip(&s.grad) {
+                rs[a as usize] += w * gr.norm();
+            }
+        }
+        let mut lmax: f64 = 0.0;
+        for (r, &m) in rs.iter().zip(&self.nodes.mass) {
+            if m > 0.0 {
+                lmax = lmax.max(r / m);
+            }
+        }
+        self.dt_stable = if lmax > 0.0 { self.settings.cfl * 2.0 / lmax.sqrt() } else { f64::INFINITY };
     }
 
     fn kinetic_energy(&self) -> f64 {
@@ -453,6 +506,7 @@ impl Model {
             flags.par_iter(),
         )
             .into_par_iter()
+            .with_min_len(MIN_CHUNK)
             .enumerate()
             .map(|(p, (shape, &x, &body, f, f_remap, remaps, &flag))| {
                 let remap = all || flag;
@@ -507,10 +561,14 @@ impl Model {
                 m[a as usize] += mp * n;
             }
         }
-        // A node far from every point (possible only after extreme distortion) gets no mass.
-        let tiny = 1e-12 * self.points.mass.iter().cloned().fold(0.0, f64::max);
-        if let Some(a) = m.iter().position(|&v| v <= tiny) {
-            return Err(StepError::MasslessNode { step: self.step, time: self.time, node: a });
+        // A node that no material point sees any more (after large flow and remapping) carries
+        // no mass and no force: it is inactive, its acceleration and velocity are zero. Masses
+        // below 1e-9 of the largest count as none (they would only shrink the stable step).
+        let tiny = 1e-9 * m.iter().cloned().fold(0.0, f64::max);
+        for v in m.iter_mut() {
+            if *v < tiny {
+                *v = 0.0;
+            }
         }
         Ok(())
     }
@@ -560,6 +618,40 @@ impl Model {
         for t in &self.tractions {
             t.add_forces(&self.nodes.x0, self.time, fe);
         }
+        if self.settings.stabilization > 0.0 {
+            self.stabilization_forces();
+        }
+    }
+
+    /// Cell stabilisation forces (see [`Settings::stabilization`]), added to `f_int`.
+    fn stabilization_forces(&mut self) {
+        let eps = self.settings.stabilization;
+        let x = &self.nodes.x;
+        let x0 = &self.nodes.x0;
+        let fi = &mut self.nodes.f_int;
+        for (p, cell) in self.mesh.cells.iter().enumerate() {
+            let k = eps * self.stab_k[p];
+            if k == 0.0 {
+                continue;
+            }
+            let f = &self.points.f[p];
+            let (xp, xp0) = (self.points.x[p], self.points.x0[p]);
+            let mut sum = Vec2::zeros();
+            for &a in cell {
+                let a = a as usize;
+                let dx0 = x0[a] - xp0;
+                let affine =
+                    xp + Vec2::new(f[(0, 0)] * dx0.x + f[(0, 1)] * dx0.y, f[(1, 0)] * dx0.x + f[(1, 1)] * dx0.y);
+                let d = (x[a] - affine) * k;
+                fi[a] += d;
+                sum += d;
+            }
+            // React the net force on the point's neighbours (the point moves with N_a).
+            let s = &self.points.shape[p];
+            for (&b, &n) in s.ids.iter().zip(&s.n) {
+                fi[b as usize] -= sum * n;
+            }
+        }
     }
 
     /// `a = M^-1 (f_ext - f_int) - alpha v_pred` on free components; prescribed components take the
@@ -569,7 +661,7 @@ impl Model {
         let n = &mut self.nodes;
         for a in 0..n.x.len() {
             let v = v_pred.map_or(n.v[a], |vp| vp[a]);
-            n.a[a] = (n.f_ext[a] - n.f_int[a]) / n.mass[a] - v * alpha;
+            n.a[a] = if n.mass[a] > 0.0 { (n.f_ext[a] - n.f_int[a]) / n.mass[a] - v * alpha } else { Vec2::zeros() };
         }
         let t = self.time;
         for p in &self.prescribed {
@@ -652,6 +744,7 @@ impl Model {
             self.remap_flag.par_iter_mut(),
         )
             .into_par_iter()
+            .with_min_len(MIN_CHUNK)
             .enumerate()
             .map(|(p, (x, f, vol, &vol0, s, f_remap, jac, flag))| {
                 let mut dx = Vec2::zeros();
@@ -752,6 +845,7 @@ impl Model {
                 pts.material.par_iter(),
             )
                 .into_par_iter()
+                .with_min_len(MIN_CHUNK)
                 .enumerate()
                 .try_for_each(|(p, (s, f, &j, &patch, &mat))| {
                     let mut h = PlasticHistory::default();
@@ -768,6 +862,7 @@ impl Model {
                 pts.hist.par_iter_mut(),
             )
                 .into_par_iter()
+                .with_min_len(MIN_CHUNK)
                 .enumerate()
                 .try_for_each(|(p, (s, f, &j, &patch, &mat, h))| {
                     *s = update(p, f, j, patch, mat, h)?;
@@ -785,6 +880,10 @@ impl Model {
         // keeps the kinetic energy through the redistribution, so the energy balance is that of
         // the forces alone (m dv/dt = f - dm/dt v / 2 is the energy-consistent form).
         for a in 0..v_pred.len() {
+            if self.nodes.mass[a] == 0.0 {
+                v_pred[a] = Vec2::zeros();
+                continue;
+            }
             let r = (self.m_prev[a] / self.nodes.mass[a]).sqrt();
             for c in 0..2 {
                 if !self.nodes.prescribed[a][c] {
@@ -845,6 +944,7 @@ impl Model {
             return Err(StepError::EnergyGrowth { step, time: t1, imbalance, scale, dt, dt_stable });
         }
 
+        self.update_stable_dt();
         self.last = StepReport { dt, dt_stable, remapped, nelder_mead };
         Ok(self.last)
     }

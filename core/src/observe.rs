@@ -27,6 +27,8 @@ pub fn default_unit(kind: &ResultKind) -> &'static str {
         | ResultKind::KineticToInternal => "1",
         ResultKind::Remaps => "count",
         ResultKind::MechanicalEnergy => "J/m",
+        ResultKind::TopStressResultant { .. } => "N/m",
+        ResultKind::MaxPlasticStrain => "1",
     }
 }
 
@@ -65,11 +67,27 @@ pub fn pressure_checkerboard(model: &Model) -> f64 {
     }
 }
 
+/// `sum_i sigma_yy,i |x_i - x_{i-1}|` over `points` sorted by current x, from the region's lower
+/// x bound (the paper's `P_comp`, section 4.1) \[N/m\].
+pub fn top_stress_resultant(model: &Model, region: &Region, points: &[usize]) -> f64 {
+    let mut pts: Vec<(f64, f64)> =
+        points.iter().map(|&p| (model.points.x[p].x, model.points.stress[p][(1, 1)])).collect();
+    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut x_prev = region.x.map_or(pts.first().map_or(0.0, |p| p.0), |r| r[0].min(r[1]));
+    let mut sum = 0.0;
+    for (x, s) in pts {
+        sum += s * (x - x_prev).abs();
+        x_prev = x;
+    }
+    sum
+}
+
 /// Tracks one result over a run.
 #[derive(Debug, Clone)]
 pub struct Tracker {
     pub spec: ResultSpec,
     node: usize,
+    points: Vec<usize>,
     value: Option<f64>,
 }
 
@@ -80,7 +98,19 @@ impl Tracker {
             ResultKind::NodeDisplacement { at, .. } => nearest_node(model, Vec2::new(at[0], at[1])),
             _ => 0,
         };
-        Self { spec, node, value: None }
+        let points = match &spec.kind {
+            ResultKind::TopStressResultant { region, .. } => {
+                let tol = 1e-9 * crate::scene::bbox_size(&model.nodes.x0);
+                // The top material points: those whose background cell touches the top surface.
+                let y_top = model.nodes.x0.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
+                (0..model.points.x0.len())
+                    .filter(|&p| region.contains(model.points.x0[p], tol))
+                    .filter(|&p| model.mesh.cells[p].iter().any(|&a| model.nodes.x0[a as usize].y >= y_top - tol))
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
+        Self { spec, node, points, value: None }
     }
 
     /// The instantaneous value on `model`.
@@ -107,6 +137,10 @@ impl Tracker {
             ResultKind::Remaps => model.points.remaps.iter().map(|&r| r as f64).sum(),
             ResultKind::KineticToInternal => model.energies.kinetic_to_internal(),
             ResultKind::MechanicalEnergy => model.energies.kinetic + model.stored_energy().unwrap_or(f64::NAN),
+            ResultKind::TopStressResultant { region, scale } => {
+                scale * top_stress_resultant(model, region, &self.points)
+            }
+            ResultKind::MaxPlasticStrain => model.points.hist.iter().map(|h| h.eps_p).fold(0.0, f64::max),
         }
     }
 

@@ -325,6 +325,9 @@ pub struct SolverSpec {
     pub gravity: [f64; 2],
     #[serde(default = "d_energy_tol")]
     pub energy_tolerance: f64,
+    /// Cell stabilisation coefficient (see `Settings::stabilization`; 0 = the paper's scheme).
+    #[serde(default = "d_stab")]
+    pub stabilization: f64,
     /// Stop after this many steps (a guard against a run that would never end). Default 1e8.
     #[serde(default = "d_max_steps")]
     pub max_steps: u64,
@@ -343,10 +346,13 @@ fn d_remap_tol() -> f64 {
     0.2
 }
 fn d_cfl() -> f64 {
-    0.5
+    0.8
 }
 fn d_energy_tol() -> f64 {
     0.25
+}
+fn d_stab() -> f64 {
+    0.0
 }
 fn d_max_steps() -> u64 {
     100_000_000
@@ -482,6 +488,17 @@ pub enum ResultKind {
     KineticToInternal,
     /// Kinetic plus stored elastic energy \[J/m\] (hyperelastic materials only).
     MechanicalEnergy,
+    /// The paper's footing load from the top material points (section 4.1):
+    /// `P = scale * sum_i sigma_yy,i |x_i - x_{i-1}|` over the points whose reference position
+    /// lies in `region` and whose cell touches the top surface, sorted by current x, with `x_0`
+    /// the region's lower x bound \[N/m\].
+    TopStressResultant {
+        region: Region,
+        #[serde(default = "d_one")]
+        scale: f64,
+    },
+    /// Largest equivalent plastic strain over the points.
+    MaxPlasticStrain,
 }
 
 fn d_one() -> f64 {
@@ -682,6 +699,9 @@ impl Scene {
         if let Some(dt) = s.dt {
             pos("solver.dt", dt)?;
         }
+        if !(s.stabilization.is_finite() && s.stabilization >= 0.0) {
+            return Err(invalid("solver.stabilization", s.stabilization, "must be finite and >= 0"));
+        }
         if !(s.damping.is_finite() && s.damping >= 0.0) {
             return Err(invalid("solver.damping", s.damping, "must be finite and >= 0"));
         }
@@ -731,6 +751,7 @@ impl Scene {
             damping: s.damping,
             gravity: Vec2::new(s.gravity[0], s.gravity[1]),
             energy_tolerance: s.energy_tolerance,
+            stabilization: s.stabilization,
             ..Settings::default()
         }
     }

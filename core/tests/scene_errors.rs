@@ -3,7 +3,8 @@
 use otm_core::scene::Scene;
 
 fn base() -> String {
-    std::fs::read_to_string(format!("{}/../examples/scenes/elastic_vibration.toml", env!("CARGO_MANIFEST_DIR"))).unwrap()
+    std::fs::read_to_string(format!("{}/../examples/scenes/elastic_vibration.toml", env!("CARGO_MANIFEST_DIR")))
+        .unwrap()
 }
 
 fn err(text: &str, sets: &[(&str, &str)]) -> String {

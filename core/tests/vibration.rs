@@ -8,7 +8,9 @@ use otm_core::scene::Scene;
 
 #[test]
 fn energy_drift_below_one_percent_over_ten_periods() {
-    let text = std::fs::read_to_string(format!("{}/../examples/scenes/elastic_vibration.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let text =
+        std::fs::read_to_string(format!("{}/../examples/scenes/elastic_vibration.toml", env!("CARGO_MANIFEST_DIR")))
+            .unwrap();
     for fbar in ["false", "true"] {
         let scene = Scene::from_toml_with(&text, &[("solver.fbar".into(), fbar.into())]).unwrap();
         let mut sim = Simulation::new(scene).unwrap();

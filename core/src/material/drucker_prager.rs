@@ -288,6 +288,10 @@ impl Material for DruckerPrager {
         self.bulk + 4.0 * self.shear / 3.0
     }
 
+    fn shear_modulus(&self) -> f64 {
+        self.shear
+    }
+
     fn has_history(&self) -> bool {
         true
     }

@@ -73,6 +73,9 @@ pub trait Material: Send + Sync {
     /// stable explicit step.
     fn p_wave_modulus(&self, j: f64) -> f64;
 
+    /// Elastic shear modulus \[Pa\] (scales the cell stabilisation of the integrator).
+    fn shear_modulus(&self) -> f64;
+
     /// Whether points of this material carry a [`PlasticHistory`] that evolves.
     fn has_history(&self) -> bool;
 

@@ -42,6 +42,9 @@ impl Material for MaterialModel {
     fn has_history(&self) -> bool {
         self.inner().has_history()
     }
+    fn shear_modulus(&self) -> f64 {
+        self.inner().shear_modulus()
+    }
     fn stored_energy(&self, f: &Mat3) -> Option<f64> {
         self.inner().stored_energy(f)
     }

@@ -45,6 +45,10 @@ impl Material for NeoHookean {
         false
     }
 
+    fn shear_modulus(&self) -> f64 {
+        self.mu
+    }
+
     fn stored_energy(&self, f: &Mat3) -> Option<f64> {
         let j = f.determinant();
         if j <= 0.0 {

@@ -1,0 +1,92 @@
+//! Strip footings on von Mises soils (section 4.1), coarse versions of the benchmarks.
+//!
+//! - `footing_vm`: rigid smooth footing on a weightless Tresca soil; the failure load must come
+//!   within 3% of Prandtl's (2 + pi) c b at a coarse resolution (4 elements per footing
+//!   half-width; the benchmark at the default resolution is held to 1%).
+//! - `footing_vm_viscous`: Perzyna viscosity; the load rises with the rate sensitivity epsilon
+//!   and with the loading rate (the trends of Fig. 18).
+//! - `footing_vm_softening`: linear softening H = -1e4 Pa runs to the end for three gamma* at two
+//!   resolutions.
+
+use otm_core::run::{Simulation, Summary};
+use otm_core::scene::Scene;
+
+fn run(name: &str, sets: &[(&str, String)]) -> Summary {
+    let path = format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+    let scene = Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
+    sim.run(|_| {}).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"))
+}
+
+fn value(s: &Summary, name: &str) -> f64 {
+    s.results.iter().find(|r| r.name == name).unwrap_or_else(|| panic!("no result {name}")).value
+}
+
+#[test]
+fn footing_vm_coarse_reaches_prandtl() {
+    let s = run("footing_vm", &[("mesh.divisions", "20".into())]);
+    let r = s.results.iter().find(|r| r.name == "footing_load").unwrap();
+    let err = r.relative_error.unwrap();
+    println!(
+        "footing_vm divisions=20: load {:.1} N/m, Prandtl {:.1}, error {:+.2}%, {:.1} s",
+        r.value,
+        r.reference.unwrap(),
+        100.0 * err,
+        s.wall_time_s
+    );
+    assert!(err.abs() < 0.03, "error {err}");
+    let top = value(&s, "footing_load_top_stress");
+    println!("footing_vm divisions=20: paper's top-point measure {top:.1} N/m");
+    assert!(top > 0.8 * r.value && top < 1.1 * r.value, "top measure {top} against reaction {}", r.value);
+    assert!(value(&s, "kinetic_to_internal") < 1e-2, "quasi-static");
+    assert!(value(&s, "max_plastic_strain") > 0.01, "the soil failed");
+}
+
+#[test]
+fn footing_vm_viscous_trends() {
+    let d = ("mesh.divisions", "10".to_string());
+    let by_eps: Vec<f64> = ["0.0", "0.25", "0.5"]
+        .iter()
+        .map(|e| {
+            value(
+                &run("footing_vm_viscous", &[d.clone(), ("material.viscosity.epsilon", e.to_string())]),
+                "footing_load",
+            )
+        })
+        .collect();
+    println!("footing_vm_viscous t_f = 1 s: peak load for epsilon 0, 0.25, 0.5 = {by_eps:?}");
+    assert!(by_eps[0] < by_eps[1] && by_eps[1] < by_eps[2], "load rises with epsilon: {by_eps:?}");
+    let by_time: Vec<f64> = ["2.0", "1.0", "0.5"]
+        .iter()
+        .map(|t| {
+            value(
+                &run(
+                    "footing_vm_viscous",
+                    &[d.clone(), ("prescribed.0.duration", t.to_string()), ("solver.end_time", t.to_string())],
+                ),
+                "footing_load",
+            )
+        })
+        .collect();
+    println!("footing_vm_viscous epsilon = 0.25: peak load for t_f = 2, 1, 0.5 s = {by_time:?}");
+    assert!(by_time[0] < by_time[1] && by_time[1] < by_time[2], "load rises with the loading rate: {by_time:?}");
+}
+
+#[test]
+fn footing_vm_softening_runs_for_three_gammas_and_two_resolutions() {
+    for d in ["10", "20"] {
+        for g in ["0.8", "1.8", "4.0"] {
+            let sets = [("mesh.divisions", d.to_string()), ("solver.gamma", g.to_string())];
+            let s = run("footing_vm_softening", &sets);
+            let peak = value(&s, "footing_load");
+            let eps = value(&s, "max_plastic_strain");
+            println!(
+                "footing_vm_softening divisions {d} gamma* {g}: peak load {peak:.1} N/m, max plastic strain {eps:.3}, {} steps, {:.1} s",
+                s.steps, s.wall_time_s
+            );
+            assert!(peak.is_finite() && peak > 0.0 && eps.is_finite());
+            assert!(eps > 0.01, "the soil yields: {eps}");
+        }
+    }
+}
