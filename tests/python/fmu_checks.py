@@ -1,0 +1,277 @@
+"""Checks of the otm_footing FMU through fmpy (run by tests/tests/fmu_fmpy.rs).
+
+usage: python fmu_checks.py FMU OUTDIR
+
+Each check prints one line `PASS name: detail` or raises. Files for the Rust side of the test
+are written into OUTDIR: `steps.csv` (an explicit stepping run, floats printed with repr so
+that they round-trip) and `log_bad_parameter.txt`.
+"""
+
+import ctypes
+import sys
+import threading
+import time
+from pathlib import Path
+
+import fmpy
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2LastSuccessfulTime,
+)
+from fmpy.logging import addLoggerProxy
+from fmpy.validation import validate_fmu
+
+FMU = sys.argv[1]
+OUT = Path(sys.argv[2])
+OUT.mkdir(parents=True, exist_ok=True)
+
+md = read_model_description(FMU)
+VR = {v.name: v.valueReference for v in md.modelVariables}
+UNZIP = extract(FMU)
+DIVISIONS = 8
+H = 0.02  # communication step [s]
+N = 15  # steps
+
+
+class Master:
+    """One instance with a logger that keeps its messages."""
+
+    count = 0
+
+    def __init__(self, **params):
+        Master.count += 1
+        self.messages = []
+        self.fmu = FMU2Slave(
+            guid=md.guid,
+            unzipDirectory=UNZIP,
+            modelIdentifier=md.coSimulation.modelIdentifier,
+            instanceName=f"soil{Master.count}",
+        )
+        self.fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
+        self.params = dict(params)
+
+    def _callbacks(self):
+        def log(env, name, status, category, message):
+            self.messages.append((status, category.decode(), message.decode()))
+
+        cb = fmi2CallbackFunctions()
+        cb.logger = fmi2CallbackLoggerTYPE(log)
+        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
+        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
+        addLoggerProxy(ctypes.byref(cb))
+        self._cb = cb  # keep alive
+        return cb
+
+    def init(self, start=0.0):
+        f = self.fmu
+        f.setupExperiment(startTime=start)
+        self.apply(self.params)
+        f.enterInitializationMode()
+        f.exitInitializationMode()
+        self.t = start
+
+    def apply(self, params):
+        f = self.fmu
+        for k, v in params.items():
+            if isinstance(v, str):
+                f.setString([VR[k]], [v])
+            elif isinstance(v, int):
+                f.setInteger([VR[k]], [v])
+            else:
+                f.setReal([VR[k]], [float(v)])
+
+    def step(self, u):
+        self.fmu.setReal([VR["footing.settlement"]], [u])
+        self.fmu.doStep(currentCommunicationPoint=self.t, communicationStepSize=H)
+        self.t += H
+        return self.outputs()
+
+    def outputs(self):
+        r = self.fmu.getReal([VR[n] for n in ("footing.reaction", "footing.displacement", "soil.max_plastic_strain")])
+        return tuple(r) + (self.fmu.getInteger([VR["solver.substeps"]])[0],)
+
+    def free(self):
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def settlement(k):
+    """Settlement input of step k (reached at the end of it)."""
+    return 0.004 * (k + 1)
+
+
+def run(m, k0, k1):
+    return [m.step(settlement(k)) for k in range(k0, k1)]
+
+
+def check(name, cond, detail=""):
+    if not cond:
+        raise AssertionError(f"FAIL {name}: {detail}")
+    print(f"PASS {name}: {detail}", flush=True)
+
+
+def status_of(call):
+    try:
+        call()
+        return 0
+    except FMICallException as e:
+        return e.status
+
+
+# --- validation
+problems = validate_fmu(FMU)
+check("validate", problems == [], f"validate_fmu -> {problems}")
+
+# --- explicit stepping, written for the Rust comparison (bit-exact)
+m = Master(**{"mesh.divisions": DIVISIONS})
+t0 = time.perf_counter()
+m.init()
+base = run(m, 0, N)
+wall = time.perf_counter() - t0
+with open(OUT / "steps.csv", "w") as f:
+    f.write("t_start,h,settlement,reaction,displacement,max_plastic_strain,substeps\n")
+    t = 0.0
+    for k, row in enumerate(base):
+        f.write(",".join(repr(x) for x in (t, H, settlement(k)) + row) + "\n")
+        t += H
+check("explicit stepping", base[-1][0] > 0 and base[-1][3] >= 1, f"{N} steps in {wall:.3f} s, reaction {base[-1][0]:.6g} N/m")
+
+# --- reset and run again: identical
+m.fmu.reset()
+m.init()
+again = run(m, 0, N)
+check("reset and run again", again == base, "identical outputs after fmi2Reset")
+
+# --- get/set FMU state: rollback gives identical outputs
+m.fmu.reset()
+m.init()
+run(m, 0, 5)
+state = m.fmu.getFMUstate()
+t_saved = m.t
+first = run(m, 5, N)
+m.fmu.setFMUstate(state)
+m.t = t_saved
+second = run(m, 5, N)
+check("get/set FMU state rollback", first == second and first == base[5:], f"{N - 5} steps replayed bit-identically")
+
+# --- serialise, deserialise into a fresh instance
+m.fmu.setFMUstate(state)
+m.t = t_saved
+data = m.fmu.serializeFMUstate(state)
+m.fmu.freeFMUstate(state)
+fresh = Master(**{"mesh.divisions": DIVISIONS})
+fresh.init()
+t1 = time.perf_counter()
+st2 = fresh.fmu.deSerializeFMUstate(data)
+fresh.fmu.setFMUstate(st2)
+t_deser = time.perf_counter() - t1
+fresh.fmu.freeFMUstate(st2)
+fresh.t = t_saved
+third = run(fresh, 5, N)
+check(
+    "serialise and deserialise into a fresh instance",
+    third == base[5:],
+    f"{len(bytes(data))} bytes, rebuilt by replay in {t_deser:.3f} s, identical outputs",
+)
+fresh.free()
+m.free()
+
+# --- two instances in one process, different parameters, stepped from two threads
+a = Master(**{"mesh.divisions": DIVISIONS})
+b = Master(**{"mesh.divisions": DIVISIONS, "soil.cohesion": 2.0e4})
+a.init()
+b.init()
+res = {}
+threads = [threading.Thread(target=lambda m=m, k=k: res.__setitem__(k, run(m, 0, N))) for k, m in (("a", a), ("b", b))]
+for th in threads:
+    th.start()
+for th in threads:
+    th.join()
+a.free()
+b.free()
+alone = Master(**{"mesh.divisions": DIVISIONS, "soil.cohesion": 2.0e4})
+alone.init()
+b_alone = run(alone, 0, N)
+alone.free()
+check(
+    "two instances, two threads",
+    res["a"] == base and res["b"] == b_alone and res["a"][-1][0] != res["b"][-1][0],
+    f"reaction c=10kPa {res['a'][-1][0]:.6g}, c=20kPa {res['b'][-1][0]:.6g} N/m, each as when run alone",
+)
+
+# --- calls in the wrong state answered with fmi2Error
+w = Master(**{"mesh.divisions": DIVISIONS})
+f = w.fmu
+codes = {
+    "doStep before initialisation": status_of(lambda: f.doStep(0.0, H)),
+}
+f.reset()
+codes["exitInitializationMode before enter"] = status_of(lambda: f.exitInitializationMode())
+f.reset()
+w.init()
+codes["enterInitializationMode after init"] = status_of(lambda: f.enterInitializationMode())
+f.reset()
+w.init()
+codes["set a fixed parameter after init"] = status_of(lambda: f.setReal([VR["soil.cohesion"]], [5.0e3]))
+f.reset()
+w.init()
+codes["set an output"] = status_of(lambda: f.setReal([VR["footing.reaction"]], [1.0]))
+f.reset()
+w.init()
+codes["doStep at the wrong time"] = status_of(lambda: f.doStep(1.0, H))
+f.reset()
+w.init()
+f.terminate()
+codes["doStep after terminate"] = status_of(lambda: f.doStep(0.0, H))
+codes["cancelStep"] = status_of(lambda: f.cancelStep())
+check("wrong state -> fmi2Error", all(c == 3 for c in codes.values()), str(codes))
+errs = [msg for s, cat, msg in w.messages if cat == "logStatusError"]
+check("wrong state is logged", any("not allowed in state" in e for e in errs), errs[0])
+f.reset()
+w.init()
+out = w.step(settlement(0))
+check("usable after reset from the error state", out[0] > 0, f"reaction {out[0]:.6g} N/m")
+w.free()
+
+# --- a discarded step: the soil cannot reach the requested time
+d = Master(**{"mesh.divisions": DIVISIONS})
+d.init()
+d.step(0.004)
+good = d.fmu.getFMUstate()
+d.fmu.setReal([VR["footing.settlement"]], [3.0])
+code = status_of(lambda: d.fmu.doStep(d.t, H))
+last = d.fmu.getRealStatus(fmi2LastSuccessfulTime)
+disc = [msg for s, cat, msg in d.messages if cat == "logStatusDiscard"]
+check("a failing step is fmi2Discard", code == 2 and abs(last - H) < 1e-15 and disc, disc[0] if disc else "no message")
+d.fmu.setFMUstate(good)
+out = d.step(settlement(1))
+check("restored after the discard", out[0] > 0 and out == base[1], "next step identical to the undisturbed run")
+d.fmu.freeFMUstate(good)
+d.free()
+
+# --- bad parameters refused at initialisation with a logged message
+for params, needle in [
+    ({"soil.cohesion": -1.0}, "soil.cohesion = -1.0: must be finite and >= 0 Pa"),
+    ({"scene": "no_such_scene"}, 'scene = "no_such_scene": unknown scene'),
+    ({"output.mcap": "run.mcap"}, "lean otm_footing FMU"),
+    ({"scene": "footing_vm", "soil.friction_angle": 30.0}, "soil.friction_angle = 30.0: does not apply"),
+    ({"footing.control": "load"}, "load control"),
+]:
+    bad = Master(**{"mesh.divisions": DIVISIONS, **params})
+    bad.fmu.setupExperiment(startTime=0.0)
+    bad.apply(bad.params)
+    bad.fmu.enterInitializationMode()
+    code = status_of(lambda: bad.fmu.exitInitializationMode())
+    errs = [msg for s, cat, msg in bad.messages if cat == "logStatusError"]
+    check(f"bad parameter {params}", code == 3 and any(needle in e for e in errs), errs[-1] if errs else "no message")
+    with open(OUT / "log_bad_parameter.txt", "a") as fh:
+        fh.write("\n".join(errs) + "\n")
+    bad.fmu.freeInstance()
+
+print("ALL PASSED")

@@ -1,0 +1,105 @@
+//! Shared by the FMU tests: packaging the FMU, the venv with fmpy, and the Rust co-simulation
+//! the FMU is compared with.
+
+#![allow(dead_code)]
+
+use otm_core::cosim::CoSim;
+use otm_footing::params::{resolve, Settings, Value};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+pub const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+pub const DIVISIONS: i32 = 8;
+
+/// The cargo target folder this test binary lives in (`<target>/<profile>/deps/test-xxx`).
+pub fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    exe.ancestors().nth(3).expect("<target>/<profile>/deps/<exe>").to_path_buf()
+}
+
+/// Build the FMU with the one documented command (`cargo run --release -p otm-fmu --bin
+/// package-fmu`), into this test's temporary folder; once per test binary.
+pub fn fmu() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| {
+        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu").join("otm_footing.fmu");
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let t = std::time::Instant::now();
+        let st = Command::new(&cargo)
+            .args(["run", "--release", "-p", "otm-fmu", "--bin", "package-fmu", "--", "--out"])
+            .arg(&out)
+            .env("CARGO_TARGET_DIR", target_dir())
+            .current_dir(ROOT)
+            .status()
+            .expect("run cargo");
+        assert!(st.success(), "package-fmu failed: {st}");
+        eprintln!("packaged {} in {:.1} s", out.display(), t.elapsed().as_secs_f64());
+        out
+    })
+}
+
+/// The Rust co-simulation of the FMU's default scene with `mesh.divisions = 8`, built from the
+/// same overrides as the FMU builds (the FMU's own parameter mapping).
+pub fn cosim() -> CoSim {
+    let settings = Settings::default().with("mesh.divisions", Value::Integer(DIVISIONS));
+    let b = resolve(&settings, Some(&Path::new(ROOT).join("examples/scenes"))).expect("default scene resolves");
+    CoSim::from_toml_with(&b.text, &b.overrides).expect("default scene builds")
+}
+
+/// Rows of a CSV of numbers with a header.
+pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut lines = text.lines();
+    let header = lines.next().expect("header").split(',').map(|s| s.trim().trim_matches('"').to_string()).collect();
+    let rows = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(',').map(|v| v.trim().parse::<f64>().unwrap_or_else(|e| panic!("`{v}`: {e}"))).collect())
+        .collect();
+    (header, rows)
+}
+
+/// A venv under the target folder with fmpy 0.3.32 and numpy; installed by the test itself.
+/// When pip cannot install them (no network, no PyPI) this fails loudly with the reason.
+pub fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let venv = target_dir().join("fmpy-venv");
+        let py = venv.join("bin/python");
+        let ready = |py: &Path| {
+            Command::new(py)
+                .args(["-c", "import fmpy, numpy; assert fmpy.__version__ == '0.3.32', fmpy.__version__"])
+                .output()
+                .is_ok_and(|o| o.status.success())
+        };
+        if !ready(&py) {
+            let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
+            assert!(
+                st.as_ref().is_ok_and(|s| s.success()),
+                "cannot create a Python venv at {} with `python3 -m venv` ({st:?}): the FMU tests need python3 with venv",
+                venv.display()
+            );
+            let o = Command::new(&py)
+                .args(["-m", "pip", "install", "--disable-pip-version-check", "fmpy==0.3.32", "numpy"])
+                .output()
+                .expect("run pip");
+            assert!(
+                o.status.success(),
+                "FAILED to install fmpy==0.3.32 and numpy with pip into {} (is PyPI reachable?): this test needs them \
+                 and does not skip.\n--- pip stdout\n{}\n--- pip stderr\n{}",
+                venv.display(),
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert!(ready(&py), "fmpy 0.3.32 is not importable after pip install");
+        }
+        py
+    })
+}
+
+/// Largest difference between two series relative to the largest magnitude of `b`.
+pub fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(f64::MIN_POSITIVE);
+    a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+}

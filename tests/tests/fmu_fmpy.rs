@@ -1,0 +1,170 @@
+//! The FMU through fmpy 0.3.32 (installed by the test into a venv under the target folder):
+//! `fmpy.validation.validate_fmu`, explicit stepping, reset, get/set and serialised FMU state,
+//! two instances on two threads, calls in the wrong state, a discarded step, refused
+//! parameters (tests/python/fmu_checks.py); `fmpy simulate` with a settlement ramp CSV; the
+//! coupled example of examples/fmu. Each is compared with the Rust co-simulation
+//! (`otm_core::cosim::CoSim`) driven with the same inputs.
+
+mod fmu_common;
+
+use fmu_common::*;
+use std::path::Path;
+use std::process::Command;
+
+fn run_py(args: &[&std::ffi::OsStr]) -> String {
+    let o = Command::new(python()).args(args).current_dir(env!("CARGO_TARGET_TMPDIR")).output().expect("run python");
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    let err = String::from_utf8_lossy(&o.stderr);
+    println!("{out}");
+    assert!(o.status.success(), "python {args:?} failed ({})\n--- stdout\n{out}\n--- stderr\n{err}", o.status);
+    out
+}
+
+#[test]
+fn fmpy_checks_and_bit_exact_against_cosim() {
+    let out_dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu_checks");
+    let _ = std::fs::remove_dir_all(&out_dir);
+    let script = Path::new(ROOT).join("tests/python/fmu_checks.py");
+    let out = run_py(&[script.as_os_str(), fmu().as_os_str(), out_dir.as_os_str()]);
+    assert!(out.contains("ALL PASSED"));
+
+    // The explicit stepping run against CoSim with the same inputs: the same bits.
+    let (h, rows) = read_csv(&out_dir.join("steps.csv"));
+    assert_eq!(h[..4], ["t_start", "h", "settlement", "reaction"]);
+    let mut c = cosim();
+    for r in &rows {
+        c.set_input("footing.settlement", r[2]).unwrap();
+        c.advance(r[0] + r[1]).unwrap();
+        let ours = [
+            c.output("footing.reaction").unwrap(),
+            c.output("footing.displacement").unwrap(),
+            c.output("soil.max_plastic_strain").unwrap(),
+            c.output("solver.substeps").unwrap(),
+        ];
+        for (k, (a, b)) in ours.iter().zip(&r[3..]).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "t = {}: column {}: CoSim {a:e}, FMU {b:e}", r[0] + r[1], h[3 + k]);
+        }
+    }
+    println!("steps.csv: {} steps identical to the last bit with CoSim", rows.len());
+}
+
+#[test]
+fn fmpy_simulate_with_an_input_file_matches_cosim() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu_simulate");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A settlement ramp 0.1 m/s for 0.3 s.
+    let (dt, n) = (0.01, 30);
+    let ramp: String = std::iter::once("time,footing.settlement\n".to_string())
+        .chain((0..=n).map(|i| format!("{:?},{:?}\n", i as f64 * dt, 0.1 * (i as f64 * dt))))
+        .collect();
+    let input = dir.join("ramp.csv");
+    std::fs::write(&input, ramp).unwrap();
+    let output = dir.join("reaction.csv");
+    let fmpy_cli = python().parent().unwrap().join("fmpy");
+    let st = Command::new(&fmpy_cli)
+        .arg("simulate")
+        .arg(fmu())
+        .args(["--start-values", "mesh.divisions", &DIVISIONS.to_string(), "--input-file"])
+        .arg(&input)
+        .args(["--stop-time", "0.3", "--output-interval", "0.01", "--output-file"])
+        .arg(&output)
+        .args(["--output-variables", "footing.reaction", "footing.displacement"])
+        .status()
+        .expect("run fmpy simulate");
+    assert!(st.success(), "fmpy simulate failed: {st}");
+    let (h, rows) = read_csv(&output);
+    assert_eq!(h, ["time", "footing.reaction", "footing.displacement"]);
+    assert_eq!(rows.len(), n + 1, "one row per communication point");
+    // fmpy sets the input at the start of each step (its value at t_i) and steps to t_i+1.
+    let mut c = cosim();
+    let (mut ours, mut theirs) = (vec![], vec![]);
+    for w in rows.windows(2) {
+        c.set_input("footing.settlement", 0.1 * w[0][0]).unwrap();
+        c.advance(w[1][0]).unwrap();
+        ours.push(c.output("footing.reaction").unwrap());
+        theirs.push(w[1][1]);
+        assert!((c.output("footing.displacement").unwrap() - w[1][2]).abs() <= 1e-15);
+    }
+    let d = rel_diff(&theirs, &ours);
+    println!(
+        "fmpy simulate: {} rows, final reaction {:.6} N/m, largest difference from CoSim {d:.3e} of the peak",
+        rows.len(),
+        theirs.last().unwrap()
+    );
+    assert!(theirs.last().unwrap() > &1e5, "the soil pushes back");
+    assert!(d <= 1e-12, "fmpy simulate and CoSim differ by {d:e} of the peak reaction");
+}
+
+/// The structure of examples/fmu/coupled_footing.py (same constants, same operations).
+mod structure {
+    pub const M: f64 = 1.5e4;
+    pub const K: f64 = 5.0e6;
+    pub const M_F: f64 = 5.0e3;
+    pub const G: f64 = 9.81;
+    pub const T_R: f64 = 0.3;
+    pub fn c() -> f64 {
+        2.0 * 0.2 * (K * M).powf(0.5)
+    }
+    pub fn gravity(t: f64) -> f64 {
+        G * (t / T_R).min(1.0)
+    }
+    pub fn step(t: f64, h: f64, s: [f64; 4], r: f64) -> [f64; 4] {
+        let [us, vs, uf, vf] = s;
+        let g = gravity(t);
+        let spring = K * (us - uf) + c() * (vs - vf);
+        let a_s = (M * g - spring) / M;
+        let a_f = (M_F * g + spring - r) / M_F;
+        let vs = vs + h * a_s;
+        let vf = vf + h * a_f;
+        [us + h * vs, vs, uf + h * vf, vf]
+    }
+}
+
+#[test]
+fn coupled_example_matches_the_same_loop_in_rust() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu_coupled");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("coupled_footing.csv");
+    let script = Path::new(ROOT).join("examples/fmu/coupled_footing.py");
+    run_py(&[
+        script.as_os_str(),
+        "--fmu".as_ref(),
+        fmu().as_os_str(),
+        "--out".as_ref(),
+        csv.as_os_str(),
+        "--no-plot".as_ref(),
+        "--divisions".as_ref(),
+        DIVISIONS.to_string().as_ref(),
+        "--stop-time".as_ref(),
+        "0.6".as_ref(),
+        "--step".as_ref(),
+        "0.01".as_ref(),
+    ]);
+    let (_, rows) = read_csv(&csv);
+    let h = 0.01;
+    let mut c = cosim();
+    let mut s = [0.0; 4];
+    let mut r = c.output("footing.reaction").unwrap();
+    let mut worst = 0.0f64;
+    for (i, row) in rows.iter().enumerate().skip(1) {
+        let t = (i - 1) as f64 * h;
+        s = structure::step(t, h, s, r);
+        c.set_input("footing.settlement", s[2]).unwrap();
+        c.advance(t + h).unwrap();
+        r = c.output("footing.reaction").unwrap();
+        for (a, b) in [s[0], s[1], s[2], s[3], r].iter().zip(&row[1..]) {
+            worst = worst.max((a - b).abs() / b.abs().max(1e-300));
+        }
+    }
+    let last = rows.last().unwrap();
+    println!(
+        "coupled example: {} steps, final u_s = {:.6} m, u_f = {:.6} m, R = {:.1} N/m; largest relative difference \
+         from the Rust loop {worst:.3e}",
+        rows.len() - 1,
+        last[1],
+        last[3],
+        last[5]
+    );
+    assert!(last[5] > 1e5, "the soil carries the structure");
+    assert!(worst <= 1e-12, "the coupled run differs from the Rust loop by {worst:e}");
+}
