@@ -12,7 +12,7 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== cargo test (release)"
 mkdir -p target
 set +e
-cargo test --workspace --release -- --nocapture > target/test-output.txt 2>&1
+cargo test --workspace --release --no-fail-fast -- --nocapture > target/test-output.txt 2>&1
 rc=$?
 set -e
 grep -E "^(test |     Running|test result)|^(fbar|Tri|Quad|cook|footing|rubber|[a-z_]+:) " target/test-output.txt || true

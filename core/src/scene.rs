@@ -550,9 +550,16 @@ impl TryFrom<toml::Table> for ResultSpec {
             }
         }
         let c: ResultCommon = toml::Value::Table(common).try_into().map_err(|e: toml::de::Error| e.to_string())?;
+        let keys: Vec<String> = t.keys().cloned().collect();
         let kind: ResultKind = toml::Value::Table(t)
             .try_into()
             .map_err(|e: toml::de::Error| format!("result `{}`: {}", c.name, e.message()))?;
+        // serde lets unit variants of an internally tagged enum ignore extra keys: check them
+        // against the fields the kind has.
+        let known = toml::Table::try_from(&kind).map_err(|e| e.to_string())?;
+        if let Some(k) = keys.iter().find(|k| !known.contains_key(*k)) {
+            return Err(format!("result `{}`: unknown field `{k}` for kind `{}`", c.name, known["kind"]));
+        }
         Ok(ResultSpec {
             name: c.name,
             kind,
