@@ -244,7 +244,7 @@ d = Master(**{"mesh.divisions": DIVISIONS})
 d.init()
 d.step(0.004)
 good = d.fmu.getFMUstate()
-d.fmu.setReal([VR["footing.settlement"]], [3.0])
+d.fmu.setReal([VR["footing.settlement"]], [10.0])  # twice the soil depth in one step: volumes must invert
 code = status_of(lambda: d.fmu.doStep(d.t, H))
 last = d.fmu.getRealStatus(fmi2LastSuccessfulTime)
 disc = [msg for s, cat, msg in d.messages if cat == "logStatusDiscard"]

@@ -175,7 +175,11 @@ fn c_and_cpp_clients_reproduce_the_rust_api_and_the_cli() {
     let end = (last.reaction - sim.summary().results[col].value).abs() / last.reaction.abs();
     eprintln!("co-simulation vs CLI: worst difference {worst:.3e} of the peak reaction, {end:.3e} at the end");
     assert!(worst < 5e-3, "worst difference {worst:.3e} of the peak");
-    assert!(end < 3e-4, "difference {end:.3e} at the end");
+    // The two runs use different time steps (the CLI takes the stable step along the quadratic
+    // law; the co-simulation takes equal substeps per communication interval, the settlement
+    // interpolated linearly), so they agree to the time discretisation, not to round-off: the
+    // bit-exact comparison is the one against the Rust API above.
+    assert!(end < 1e-3, "difference {end:.3e} at the end");
     // A physically sensible curve: Prandtl's (2 + pi) c b = 102.8 kN/m within 3%.
     assert!((last.reaction / 102_831.853 - 1.0).abs() < 0.03, "end reaction {}", last.reaction);
 }
