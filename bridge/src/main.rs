@@ -13,6 +13,8 @@ use otm_core::scene::Scene;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+mod report;
+
 #[derive(Parser)]
 #[command(name = "otm", version, about = "Optimal Transportation Meshfree solver for soils under large deformation")]
 struct Cli {
@@ -41,6 +43,16 @@ enum Command {
     },
     /// List the scenes under examples/scenes/.
     List,
+    /// Error against run time: run every validation case with a reference at several
+    /// resolutions; write accuracy.md, accuracy.csv and accuracy.png/svg.
+    Report {
+        /// The coarse subset that runs in a few minutes (CI).
+        #[arg(long)]
+        quick: bool,
+        /// Output folder.
+        #[arg(long, default_value = "reports")]
+        out: PathBuf,
+    },
 }
 
 fn scene_dirs() -> Vec<PathBuf> {
@@ -187,6 +199,11 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scene, set, json, out, quiet } => run(&scene, &set, json, out, quiet),
+        Command::Report { quick, out } => {
+            let rows = report::run(quick, &out, resolve_scene)?;
+            println!("report: {} rows written to {}", rows.len(), out.display());
+            Ok(())
+        }
         Command::List => {
             for d in scene_dirs() {
                 if let Ok(rd) = std::fs::read_dir(&d) {

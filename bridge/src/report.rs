@@ -1,0 +1,320 @@
+//! `otm report`: error against run time for every validation case with a reference.
+//!
+//! Runs each case of BENCHMARKS.md that has a reference at several resolutions and writes
+//! `accuracy.md`, `accuracy.csv` and a log-log plot of the error against the wall time
+//! (`accuracy.png`, `accuracy.svg`). The paper's own error is drawn as a dashed line where it
+//! reports one (it gives no run times).
+
+use anyhow::{Context, Result};
+use otm_core::run::Simulation;
+use otm_core::scene::Scene;
+use plotters::prelude::*;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One validation case and its resolutions.
+struct Case {
+    scene: &'static str,
+    full: &'static [usize],
+    quick: &'static [usize],
+    /// The paper's relative error for this case, if it reports one, and where it comes from.
+    paper: Option<(f64, &'static str)>,
+}
+
+const CASES: &[Case] = &[
+    Case {
+        scene: "cook_membrane",
+        full: &[4, 8, 16, 32],
+        quick: &[4, 8],
+        paper: Some((0.05, "about 95% of the asymptote at 16 divisions")),
+    },
+    Case {
+        scene: "footing_vm",
+        full: &[10, 20, 40, 80],
+        quick: &[10, 20],
+        paper: Some((0.0163, "89170 N vs Prandtl 90650 N")),
+    },
+    Case {
+        scene: "footing_dp",
+        full: &[16, 32, 64],
+        quick: &[16],
+        paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
+    },
+    Case { scene: "taylor_bar", full: &[4, 8, 16], quick: &[4], paper: None },
+];
+
+/// One row of the report.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub case: String,
+    pub result: String,
+    pub divisions: usize,
+    pub nodes: usize,
+    pub material_points: usize,
+    pub steps: u64,
+    pub wall_time_s: f64,
+    pub value: f64,
+    pub unit: String,
+    pub reference: f64,
+    pub relative_error: f64,
+}
+
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    format!("{cpu}, {cores} hardware threads, rayon threads {}", rayon::current_num_threads())
+}
+
+fn date() -> String {
+    std::process::Command::new("date")
+        .arg("-u")
+        .arg("+%Y-%m-%d %H:%M UTC")
+        .output()
+        .ok()
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_default()
+}
+
+fn commit() -> String {
+    std::process::Command::new("git")
+        .args(["rev-parse", "--short", "HEAD"])
+        .output()
+        .ok()
+        .filter(|o| o.status.success())
+        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// Run the cases and write the report into `out`.
+pub fn run(quick: bool, out: &Path, scene_path: impl Fn(&str) -> Result<PathBuf>) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    for case in CASES {
+        let path = match scene_path(case.scene) {
+            Ok(p) => p,
+            Err(_) => {
+                eprintln!("report: scene {} not found, skipped", case.scene);
+                continue;
+            }
+        };
+        for &d in if quick { case.quick } else { case.full } {
+            let sets = vec![("mesh.divisions".to_string(), d.to_string())];
+            let scene = Scene::from_file_with(&path, &sets).with_context(|| format!("scene {}", case.scene))?;
+            let mut sim = Simulation::new(scene)?;
+            eprint!("report: {} divisions {d} ... ", case.scene);
+            let summary = match sim.run(|_| {}) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("stopped: {e}");
+                    continue;
+                }
+            };
+            eprintln!("{:.1} s", summary.wall_time_s);
+            for r in &summary.results {
+                if let (Some(reference), Some(err)) = (r.reference, r.relative_error) {
+                    rows.push(Row {
+                        case: case.scene.into(),
+                        result: r.name.clone(),
+                        divisions: d,
+                        nodes: summary.nodes,
+                        material_points: summary.material_points,
+                        steps: summary.steps,
+                        wall_time_s: summary.wall_time_s,
+                        value: r.value,
+                        unit: r.unit.clone(),
+                        reference,
+                        relative_error: err,
+                    });
+                }
+            }
+        }
+    }
+    std::fs::create_dir_all(out)?;
+    write_csv(&rows, &out.join("accuracy.csv"))?;
+    write_md(&rows, quick, &out.join("accuracy.md"))?;
+    plot(&rows, &out.join("accuracy.svg"), true)?;
+    plot(&rows, &out.join("accuracy.png"), false)?;
+    Ok(rows)
+}
+
+fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "case",
+        "result",
+        "divisions",
+        "nodes",
+        "material_points",
+        "steps",
+        "wall_time_s",
+        "value",
+        "unit",
+        "reference",
+        "relative_error",
+    ])?;
+    for r in rows {
+        w.write_record([
+            r.case.clone(),
+            r.result.clone(),
+            r.divisions.to_string(),
+            r.nodes.to_string(),
+            r.material_points.to_string(),
+            r.steps.to_string(),
+            format!("{:.3}", r.wall_time_s),
+            format!("{:.6e}", r.value),
+            r.unit.clone(),
+            format!("{:.6e}", r.reference),
+            format!("{:.5e}", r.relative_error),
+        ])?;
+    }
+    crate::write_atomic(path, &w.into_inner()?)
+}
+
+fn write_md(rows: &[Row], quick: bool, path: &Path) -> Result<()> {
+    let mut s = String::new();
+    writeln!(s, "# Error against run time{}", if quick { " (quick mode)" } else { "" })?;
+    writeln!(s)?;
+    writeln!(s, "Machine: {}. Date: {}. Commit: {}.", machine(), date(), commit())?;
+    writeln!(s, "Regenerate with `cargo run --release -- report` (`--quick` for the CI subset).")?;
+    writeln!(s)?;
+    writeln!(s, "| case | result | divisions | nodes | points | steps | wall time [s] | value | reference | error |")?;
+    writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")?;
+    for r in rows {
+        writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {:.2} | {:.5e} {} | {:.5e} | {:+.2}% |",
+            r.case,
+            r.result,
+            r.divisions,
+            r.nodes,
+            r.material_points,
+            r.steps,
+            r.wall_time_s,
+            r.value,
+            r.unit,
+            r.reference,
+            100.0 * r.relative_error
+        )?;
+    }
+    writeln!(s)?;
+    writeln!(s, "The paper's own errors (no run times given):")?;
+    for c in CASES {
+        if let Some((e, why)) = c.paper {
+            writeln!(s, "- {}: {:.1}% ({why})", c.scene, 100.0 * e)?;
+        }
+    }
+    crate::write_atomic(path, s.as_bytes())
+}
+
+fn load_font() -> bool {
+    static LOADED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *LOADED.get_or_init(load_font_once)
+}
+
+fn load_font_once() -> bool {
+    for p in [
+        "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
+        "/usr/share/fonts/TTF/DejaVuSans.ttf",
+        "/usr/share/fonts/dejavu/DejaVuSans.ttf",
+    ] {
+        if let Ok(bytes) = std::fs::read(p) {
+            let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
+            if plotters::style::register_font("sans-serif", FontStyle::Normal, bytes).is_ok() {
+                return true;
+            }
+        }
+    }
+    false
+}
+
+fn plot(rows: &[Row], path: &Path, svg: bool) -> Result<()> {
+    // Text needs a TrueType font (DejaVu Sans from the system); without one the plot has no labels.
+    let labels = load_font();
+    let size = (900, 600);
+    if svg {
+        let root = SVGBackend::new(path, size).into_drawing_area();
+        draw(rows, root, labels)?;
+    } else {
+        let root = BitMapBackend::new(path, size).into_drawing_area();
+        draw(rows, root, labels)?;
+    }
+    Ok(())
+}
+
+fn draw<DB: DrawingBackend>(rows: &[Row], root: DrawingArea<DB, plotters::coord::Shift>, labels: bool) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let err = |r: &Row| r.relative_error.abs().max(1e-5);
+    let (tmin, tmax) =
+        rows.iter().fold((f64::INFINITY, 0.0f64), |(a, b), r| (a.min(r.wall_time_s), b.max(r.wall_time_s)));
+    let (tmin, tmax) = if rows.is_empty() { (0.1, 10.0) } else { ((tmin * 0.5).max(1e-3), tmax * 2.0) };
+    let mut chart = ChartBuilder::on(&root);
+    chart.margin(20);
+    if labels {
+        chart
+            .caption("otm: relative error against wall time", ("sans-serif", 22))
+            .x_label_area_size(45)
+            .y_label_area_size(70);
+    }
+    let emin = rows.iter().map(err).fold(1.0f64, f64::min) * 0.3;
+    let mut chart = chart
+        .build_cartesian_2d((tmin..tmax).log_scale(), (emin.min(1e-3)..1.0f64).log_scale())
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut mesh = chart.configure_mesh();
+    if labels {
+        mesh.x_desc("wall time [s]").y_desc("|relative error|");
+    } else {
+        mesh.disable_x_axis().disable_y_axis();
+    }
+    mesh.draw().map_err(|e| anyhow::anyhow!("{e}"))?;
+    let mut series: Vec<(String, Vec<&Row>)> = Vec::new();
+    for r in rows {
+        let key = format!("{} {}", r.case, r.result);
+        match series.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, v)) => v.push(r),
+            None => series.push((key, vec![r])),
+        }
+    }
+    for (i, (key, pts)) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        let line = chart
+            .draw_series(LineSeries::new(pts.iter().map(|r| (r.wall_time_s, err(r))), color.stroke_width(2)))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        if labels {
+            line.label(key.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
+        }
+        chart
+            .draw_series(pts.iter().map(|r| Circle::new((r.wall_time_s, err(r)), 4, color.filled())))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+        // The paper's error for the case as a dashed line.
+        if let Some((e, _)) = CASES.iter().find(|c| key.starts_with(c.scene)).and_then(|c| c.paper) {
+            let n = 24;
+            let segs: Vec<(f64, f64)> = (0..=n).map(|k| (tmin * (tmax / tmin).powf(k as f64 / n as f64), e)).collect();
+            for w in segs.chunks(2) {
+                if w.len() == 2 {
+                    chart
+                        .draw_series(LineSeries::new(w.to_vec(), color.stroke_width(1)))
+                        .map_err(|e| anyhow::anyhow!("{e}"))?;
+                }
+            }
+        }
+    }
+    if labels {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
+    }
+    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(())
+}
