@@ -1,0 +1,122 @@
+//! The stability suite of BENCHMARKS.md: each part pushed to its edge must end with a finite,
+//! bounded answer or a clear error, never NaN or a silent blow-up. Cases that need a footing
+//! body or the Taylor bar come with the contact algorithm.
+
+use otm_core::cosim::CoSim;
+use otm_core::run::{RunError, Simulation, Summary};
+use otm_core::scene::Scene;
+
+fn path(name: &str) -> String {
+    format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn sets(s: &[(&str, &str)]) -> Vec<(String, String)> {
+    s.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect()
+}
+
+fn run(name: &str, s: &[(&str, &str)]) -> Result<Summary, RunError> {
+    let scene = Scene::from_file_with(std::path::Path::new(&path(name)), &sets(s)).unwrap();
+    Simulation::new(scene)?.run(|_| {})
+}
+
+fn finite(s: &Summary) {
+    for r in &s.results {
+        assert!(r.value.is_finite(), "{}: {} = {}", s.scene, r.name, r.value);
+    }
+}
+
+/// Outcome line for the note.
+fn report(case: &str, r: &Result<Summary, RunError>) {
+    match r {
+        Ok(s) => println!(
+            "stability {case}: finished, {} steps, {}",
+            s.steps,
+            s.results.iter().map(|r| format!("{} = {:.4e} {}", r.name, r.value, r.unit)).collect::<Vec<_>>().join(", ")
+        ),
+        Err(e) => println!("stability {case}: stopped with a clear error: {e}"),
+    }
+}
+
+#[test]
+fn nearly_incompressible_cook_membrane() {
+    let r = run("cook_membrane", &[("mesh.divisions", "4"), ("material.poisson_ratio", "0.49999")]);
+    report("nu = 0.49999 (Cook, 4 divisions)", &r);
+    finite(&r.unwrap());
+}
+
+#[test]
+fn fifty_percent_compression() {
+    let r = run("rubber_block", &[("mesh.divisions", "6"), ("prescribed.0.displacement", "-0.25")]);
+    report("50% compression (rubber block, 6 divisions)", &r);
+    finite(&r.unwrap());
+}
+
+#[test]
+fn negative_dilatancy_and_apex_returns() {
+    // Negative dilatancy (contractant flow) in compression.
+    let r = run("dp_block", &[("material.dilatancy_angle", "-3.0")]);
+    report("negative dilatancy psi = -3 deg (DP block)", &r);
+    let s = r.unwrap();
+    finite(&s);
+    assert!(s.results[0].value > 0.0);
+    // Pulling the block: the tension cut-off of the cone's apex.
+    let r = run("dp_block", &[("prescribed.0.displacement", "0.02")]);
+    report("apex returns (DP block pulled in tension)", &r);
+    let s = r.unwrap();
+    finite(&s);
+    // The pull is bounded by the apex: |p| <= c cot(phi) = 27.5 kPa over the 1 m width.
+    assert!(s.results[0].value.abs() < 1.2 * 27_474.8, "tension force {}", s.results[0].value);
+}
+
+#[test]
+fn softening_soil() {
+    let r = run("footing_vm_softening", &[("mesh.divisions", "10"), ("material.hardening.modulus", "-1.0e5")]);
+    report("strong softening H = -1e5 Pa (footing, 10 divisions)", &r);
+    finite(&r.unwrap());
+}
+
+#[test]
+fn zero_load_and_load_far_past_failure() {
+    let r = run("footing_vm", &[("mesh.divisions", "10"), ("prescribed.0.displacement", "0.0")]);
+    report("zero load (footing)", &r);
+    let s = r.unwrap();
+    finite(&s);
+    assert!(s.results[0].value.abs() < 1e-6, "no settlement, no reaction: {}", s.results[0].value);
+    let r = run("footing_vm", &[("mesh.divisions", "10"), ("prescribed.0.displacement", "-1.0")]);
+    report("settlement 1 m, 25 times the failure settlement (footing)", &r);
+    match r {
+        Ok(s) => {
+            finite(&s);
+            assert!(s.results[0].value < 3.0 * 102_832.0, "bounded: {}", s.results[0].value);
+        }
+        Err(e) => assert!(e.to_string().contains("step "), "{e}"),
+    }
+}
+
+#[test]
+fn cosimulation_steps_far_longer_and_shorter_than_the_stable_step() {
+    let mk = || {
+        CoSim::from_file_with(std::path::Path::new(&path("footing_vm")), &sets(&[("mesh.divisions", "10")])).unwrap()
+    };
+    let mut c = mk();
+    let dt = c.output("solver.stable_dt").unwrap();
+    // 1e3 stable steps in one communication step: sub-cycled.
+    c.set_input("footing.settlement", 0.005).unwrap();
+    c.advance(1e3 * dt).unwrap();
+    let n = c.output("solver.substeps").unwrap();
+    let r_long = c.output("footing.reaction").unwrap();
+    println!("stability co-sim step 1e3 x dt_stable: {n} substeps, reaction {r_long:.4e} N/m");
+    assert!(n >= 1e3 * 0.5 && r_long.is_finite());
+    // 1e-3 of the stable step: one substep each, the clock lands exactly.
+    let mut c = mk();
+    let t0 = 1e-3 * dt;
+    for k in 1..=50 {
+        c.set_input("footing.settlement", 1e-7 * k as f64).unwrap();
+        c.advance(k as f64 * t0).unwrap();
+        assert_eq!(c.output("solver.substeps").unwrap(), 1.0);
+    }
+    assert!((c.time() - 50.0 * t0).abs() < 1e-15);
+    let r_short = c.output("footing.reaction").unwrap();
+    println!("stability co-sim step 1e-3 x dt_stable: 50 steps, reaction {r_short:.4e} N/m, time {:.3e} s", c.time());
+    assert!(r_short.is_finite());
+}
