@@ -65,11 +65,14 @@ fn material_benches(c: &mut Criterion) {
     let f = Mat3::new(1.02, 0.03, 0.0, 0.01, 0.97, 0.0, 0.0, 0.0, 1.0);
     let input = UpdateInput { f, dt: 1e-3 };
     let nh = NeoHookean::new(1e7, 0.3).unwrap();
-    let j2 = J2::new(1e7, 0.3, 1e4, Hardening::PowerLaw { eps0: 0.01, n: 5.0 }, Some(Perzyna { mu: 500.0, epsilon: 0.25 })).unwrap();
+    let j2 =
+        J2::new(1e7, 0.3, 1e4, Hardening::PowerLaw { eps0: 0.01, n: 5.0 }, Some(Perzyna { mu: 500.0, epsilon: 0.25 }))
+            .unwrap();
     let dp = DruckerPrager::new(1e7, 0.3, 1e4, 20.0, 20.0, DpFit::PlaneStrain, Hardening::Perfect, None).unwrap();
     let mut group = c.benchmark_group("material");
     group.throughput(Throughput::Elements(1));
-    let cases: [(&str, &dyn Material); 3] = [("neo_hookean", &nh), ("j2_plastic", &j2), ("drucker_prager_plastic", &dp)];
+    let cases: [(&str, &dyn Material); 3] =
+        [("neo_hookean", &nh), ("j2_plastic", &j2), ("drucker_prager_plastic", &dp)];
     for (name, m) in cases {
         group.bench_function(name, |b| {
             b.iter(|| {
@@ -90,15 +93,18 @@ fn step_benches(c: &mut Criterion) {
         if label == "1e5" && std::env::var("OTM_BENCH_LARGE").is_err() {
             continue;
         }
-        let scene = Scene::from_file_with(std::path::Path::new(&path), &[("mesh.divisions".into(), div.to_string())]).unwrap();
+        let scene =
+            Scene::from_file_with(std::path::Path::new(&path), &[("mesh.divisions".into(), div.to_string())]).unwrap();
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut sim = pool.install(|| Simulation::new(scene.clone()).unwrap());
             let np = sim.model.points.x.len() as u64;
             group.throughput(Throughput::Elements(np));
-            group.bench_with_input(BenchmarkId::new(format!("{label}_points"), format!("{threads}_threads")), &np, |b, _| {
-                b.iter(|| pool.install(|| sim.model.step().unwrap()))
-            });
+            group.bench_with_input(
+                BenchmarkId::new(format!("{label}_points"), format!("{threads}_threads")),
+                &np,
+                |b, _| b.iter(|| pool.install(|| sim.model.step().unwrap())),
+            );
         }
     }
     group.finish();

@@ -421,8 +421,7 @@ impl Model {
                 self.nodes.v[a][p.component] = v;
             }
         }
-        self.lump_mass()?;
-        self.forces();
+        self.assemble();
         self.accelerations(None);
         for a in 0..self.nodes.x.len() {
             self.v_pred[a] = self.nodes.v[a];
@@ -433,7 +432,6 @@ impl Model {
         self.reaction_prev.copy_from_slice(&self.nodes.reaction);
         self.energies.kinetic = self.kinetic_energy();
         self.energies.kinetic0 = self.energies.kinetic;
-        self.update_stable_dt();
         self.dt_initial = self.stable_dt();
         Ok(())
     }
@@ -447,29 +445,6 @@ impl Model {
     /// elements in 1D (`dt = h / c`). Recomputed after every step.
     pub fn stable_dt(&self) -> f64 {
         self.dt_stable
-    }
-
-    fn update_stable_dt(&mut self) {
-        let rs = &mut self.row_sum;
-        rs.iter_mut().for_each(|v| *v = 0.0);
-        let pts = &self.points;
-        for p in 0..pts.x.len() {
-            let s = &pts.shape[p];
-            let j = pts.vol[p] / pts.vol0[p];
-            let m = self.materials[pts.material[p] as usize].p_wave_modulus(j);
-            let g: f64 = s.grad.iter().map(|g| g.norm()).sum();
-            let w = pts.vol[p] * m * g;
-            for (&a, gr) in s.ids.iter().zip(&s.grad) {
-                rs[a as usize] += w * gr.norm();
-            }
-        }
-        let mut lmax: f64 = 0.0;
-        for (r, &m) in rs.iter().zip(&self.nodes.mass) {
-            if m > 0.0 {
-                lmax = lmax.max(r / m);
-            }
-        }
-        self.dt_stable = if lmax > 0.0 { self.settings.cfl * 2.0 / lmax.sqrt() } else { f64::INFINITY };
     }
 
     fn kinetic_energy(&self) -> f64 {
@@ -552,71 +527,79 @@ impl Model {
         Ok((remapped, nm))
     }
 
-    /// Lumped nodal mass `m_a = sum_p m_p N_a(x_p)` (Algorithm 2 step 7).
-    fn lump_mass(&mut self) -> Result<(), StepError> {
-        let m = &mut self.nodes.mass;
-        m.iter_mut().for_each(|v| *v = 0.0);
-        for (s, &mp) in self.points.shape.iter().zip(&self.points.mass) {
-            for (&a, &n) in s.ids.iter().zip(&s.n) {
-                m[a as usize] += mp * n;
-            }
-        }
-        // A node that no material point sees any more (after large flow and remapping) carries
-        // no mass and no force: it is inactive, its acceleration and velocity are zero. Masses
-        // below 1e-9 of the largest count as none (they would only shrink the stable step).
-        let tiny = 1e-9 * m.iter().cloned().fold(0.0, f64::max);
-        for v in m.iter_mut() {
-            if *v < tiny {
-                *v = 0.0;
-            }
-        }
-        Ok(())
-    }
-
-    /// Internal forces `f_a = sum_p v_p sigma_p grad N_a(x_p)` and external forces (tractions at
-    /// the current time, gravity `sum_p m_p g N_a`).
-    fn forces(&mut self) {
-        let fi = &mut self.nodes.f_int;
-        fi.iter_mut().for_each(|v| *v = Vec2::zeros());
-        let fe = &mut self.nodes.f_ext;
-        fe.iter_mut().for_each(|v| *v = Vec2::zeros());
+    /// One pass over the points (Algorithm 2 steps 7 and 9): the lumped nodal mass
+    /// `m_a = sum_p m_p N_a(x_p)`, the internal forces `f_a = sum_p v_p sigma_p grad N_a(x_p)`,
+    /// gravity `sum_p m_p g N_a`, and the Gershgorin row sums of the stable step; then the
+    /// tractions at the current time, the cell stabilisation and the stable step itself.
+    fn assemble(&mut self) {
+        let n = &mut self.nodes;
+        n.mass.iter_mut().for_each(|v| *v = 0.0);
+        n.f_int.iter_mut().for_each(|v| *v = Vec2::zeros());
+        n.f_ext.iter_mut().for_each(|v| *v = Vec2::zeros());
+        self.row_sum.iter_mut().for_each(|v| *v = 0.0);
+        let (m, fi, fe, rs) = (&mut n.mass, &mut n.f_int, &mut n.f_ext, &mut self.row_sum);
         let g = self.settings.gravity;
         let has_g = g.norm_squared() > 0.0;
         let fbar_on = self.settings.fbar;
-        for p in 0..self.points.x.len() {
-            let s = &self.points.shape[p];
-            let sig = &self.points.stress[p];
-            let v = self.points.vol[p];
+        let pts = &self.points;
+        let mut norms = [0.0f64; 256];
+        for p in 0..pts.x.len() {
+            let s = &pts.shape[p];
+            let sig = &pts.stress[p];
+            let v = pts.vol[p];
+            let mp = pts.mass[p];
             // F-bar force consistent with the energy (section 2.2): the pressure of sigma(Fbar)
             // acts on the point's own volume v = J V0 (the patch energy V_patch U(Jbar) varies as
             // p_bar sum dv), while the deviatoric Kirchhoff stress acts on V0, i.e. the Cauchy
             // deviator of sigma(Fbar) = tau / Jbar is scaled by Jbar / J. Using sigma(Fbar) on v
-            // as it stands does work on intra-patch volume modes that no energy accounts for, and
-            // near incompressibility those modes grow until a cell collapses.
+            // as it stands does work on intra-patch volume modes that no energy accounts for.
             let sig = if fbar_on {
-                let r = self.jbar[self.points.patch[p] as usize] / self.jac[p];
+                let r = self.jbar[pts.patch[p] as usize] / self.jac[p];
                 let pm = sig.trace() / 3.0;
                 let dev = sig - Mat3::identity() * pm;
                 Mat3::identity() * pm + dev * r
             } else {
                 *sig
             };
-            let (sxx, sxy, syy) = (sig[(0, 0)] * v, sig[(0, 1)] * v, sig[(1, 1)] * v);
-            let syx = sig[(1, 0)] * v;
-            for (&a, gr) in s.ids.iter().zip(&s.grad) {
-                let f = &mut fi[a as usize];
+            let (sxx, sxy, syx, syy) = (sig[(0, 0)] * v, sig[(0, 1)] * v, sig[(1, 0)] * v, sig[(1, 1)] * v);
+            let mut gsum = 0.0;
+            for (k, (&a, gr)) in s.ids.iter().zip(&s.grad).enumerate() {
+                let a = a as usize;
+                let f = &mut fi[a];
                 f.x += sxx * gr.x + sxy * gr.y;
                 f.y += syx * gr.x + syy * gr.y;
+                let gn = gr.norm();
+                if k < norms.len() {
+                    norms[k] = gn;
+                }
+                gsum += gn;
             }
-            if has_g {
-                let mp = self.points.mass[p];
-                for (&a, &n) in s.ids.iter().zip(&s.n) {
-                    fe[a as usize] += g * (mp * n);
+            let j = v / pts.vol0[p];
+            let w = v * self.materials[pts.material[p] as usize].p_wave_modulus(j) * gsum;
+            for (k, ((&a, &nn), gr)) in s.ids.iter().zip(&s.n).zip(&s.grad).enumerate() {
+                let a = a as usize;
+                m[a] += mp * nn;
+                rs[a] += w * if k < norms.len() { norms[k] } else { gr.norm() };
+                if has_g {
+                    fe[a] += g * (mp * nn);
                 }
             }
         }
+        // A node that no material point sees any more (after large flow and remapping) carries
+        // no mass and no force: it is inactive, its acceleration and velocity are zero. Masses
+        // below 1e-9 of the largest count as none (they would only shrink the stable step).
+        let tiny = 1e-9 * m.iter().cloned().fold(0.0, f64::max);
+        let mut lmax: f64 = 0.0;
+        for (mv, r) in m.iter_mut().zip(rs.iter()) {
+            if *mv < tiny {
+                *mv = 0.0;
+            } else {
+                lmax = lmax.max(r / *mv);
+            }
+        }
+        self.dt_stable = if lmax > 0.0 { self.settings.cfl * 2.0 / lmax.sqrt() } else { f64::INFINITY };
         for t in &self.tractions {
-            t.add_forces(&self.nodes.x0, self.time, fe);
+            t.add_forces(&self.nodes.x0, self.time, &mut self.nodes.f_ext);
         }
         if self.settings.stabilization > 0.0 {
             self.stabilization_forces();
@@ -771,8 +754,10 @@ impl Model {
                         let rel = *f * inv;
                         let r2 = rel.fixed_view::<2, 2>(0, 0);
                         let c = r2.transpose() * r2;
-                        let ev = c.symmetric_eigenvalues();
-                        *flag = ev.iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
+                        // Closed-form eigenvalues of the symmetric 2x2 C.
+                        let (m, q) = (0.5 * (c[(0, 0)] + c[(1, 1)]), 0.5 * (c[(0, 0)] - c[(1, 1)]));
+                        let r = (q * q + c[(0, 1)] * c[(0, 1)]).sqrt();
+                        *flag = [m + r, m - r].iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
                     }
                 }
                 if !(j.is_finite() && j > 0.0 && x.x.is_finite() && x.y.is_finite()) {
@@ -873,8 +858,7 @@ impl Model {
 
         // 7. Lumped mass; 9. forces and accelerations; 10. corrector.
         self.m_prev.copy_from_slice(&self.nodes.mass);
-        self.lump_mass()?;
-        self.forces();
+        self.assemble();
         let mut v_pred = std::mem::take(&mut self.v_pred);
         // The lumped mass changes as the points move. Rescaling the velocity by sqrt(m_old/m_new)
         // keeps the kinetic energy through the redistribution, so the energy balance is that of
@@ -944,7 +928,6 @@ impl Model {
             return Err(StepError::EnergyGrowth { step, time: t1, imbalance, scale, dt, dt_stable });
         }
 
-        self.update_stable_dt();
         self.last = StepReport { dt, dt_stable, remapped, nelder_mead };
         Ok(self.last)
     }

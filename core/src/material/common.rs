@@ -268,13 +268,12 @@ pub(crate) fn trial(f: &Mat3, fp: &Mat3) -> Result<Trial, MaterialError> {
     let fp_inv = fp.try_inverse().ok_or(MaterialError::InvalidDeformation { det_f: fp.determinant() })?;
     let fe = f * fp_inv;
     let ce = fe.transpose() * fe;
-    let eig = SymmetricEigen::new(ce);
-    let lambda = eig.eigenvalues;
+    let (lambda, axes) = sym_eigen(&ce);
     if lambda.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
         return Err(MaterialError::InvalidDeformation { det_f: j });
     }
     let e = lambda.map(|l| 0.5 * l.ln());
-    Ok(Trial { fe, lambda, axes: eig.eigenvectors, e, j })
+    Ok(Trial { fe, lambda, axes, e, j })
 }
 
 /// Volumetric / deviatoric split of principal values: `(trace, deviator)`.
@@ -298,13 +297,30 @@ pub(crate) fn finish(tr: &Trial, t: &Vector3<f64>, deps_p: &Vector3<f64>, fp: &M
     (tau / tr.j, dfp * fp)
 }
 
+/// Eigenvalues and eigenvectors (columns) of a symmetric 3x3 tensor. Plane-strain tensors
+/// (zero `(0,2)`, `(1,2)` entries, as every F, F^p and C of a plane-strain run) take a closed-form
+/// 2x2 rotation, several times faster than the general iteration.
+pub fn sym_eigen(m: &Mat3) -> (Vector3<f64>, Mat3) {
+    if m[(0, 2)] == 0.0 && m[(1, 2)] == 0.0 && m[(2, 0)] == 0.0 && m[(2, 1)] == 0.0 {
+        let (a, b, d) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
+        let theta = 0.5 * (2.0 * b).atan2(a - d);
+        let (sn, cs) = theta.sin_cos();
+        let l1 = a * cs * cs + 2.0 * b * sn * cs + d * sn * sn;
+        let l2 = a * sn * sn - 2.0 * b * sn * cs + d * cs * cs;
+        let axes = Mat3::new(cs, -sn, 0.0, sn, cs, 0.0, 0.0, 0.0, 1.0);
+        return (Vector3::new(l1, l2, m[(2, 2)]), axes);
+    }
+    let eig = SymmetricEigen::new(0.5 * (m + m.transpose()));
+    (eig.eigenvalues, eig.eigenvectors)
+}
+
 /// Function of a symmetric tensor through its eigen-decomposition.
 pub fn sym_map(m: &Mat3, g: impl Fn(f64) -> f64) -> Mat3 {
-    let eig = SymmetricEigen::new(0.5 * (m + m.transpose()));
+    let (values, vectors) = sym_eigen(m);
     let mut out = Mat3::zeros();
     for a in 0..3 {
-        let na = eig.eigenvectors.column(a);
-        out += (na * na.transpose()) * g(eig.eigenvalues[a]);
+        let na = vectors.column(a);
+        out += (na * na.transpose()) * g(values[a]);
     }
     out
 }
