@@ -11,7 +11,10 @@ use crate::Vec2;
 pub enum CellKind {
     /// Three-node triangles (each quad of the structured grid split in two, diagonals alternating).
     Tri,
-    /// Four-node quadrilaterals.
+    /// Four-node quadrilaterals. One point at the centre of a quad does not see the hourglass
+    /// (checkerboard) mode of the nodes, exactly as one-point quadrature: the vibrating bar gains
+    /// 2.2% energy over 10 periods and its cells distort. Use them with the cell stabilisation
+    /// (`solver.stabilization = 0.05`: drift 0.08%), or use triangles.
     Quad,
 }
 
