@@ -172,6 +172,19 @@ impl Mesh {
         e
     }
 
+    /// Append the cells and vertices of `other` (a separate body: no vertex is shared), with its
+    /// F-bar patches after this mesh's. Returns the index of the first appended cell.
+    pub fn append(&mut self, other: &Mesh) -> usize {
+        let off = self.vertices.len() as u32;
+        let first = self.cells.len();
+        let poff = self.n_patches as u32;
+        self.vertices.extend_from_slice(&other.vertices);
+        self.cells.extend(other.cells.iter().map(|c| c.iter().map(|&a| a + off).collect::<Vec<u32>>()));
+        self.patch.extend(other.patch.iter().map(|&p| p + poff));
+        self.n_patches += other.n_patches;
+        first
+    }
+
     /// Pairs of cells that share an edge (for neighbour statistics such as the checkerboard measure).
     pub fn cell_adjacency(&self) -> Vec<[u32; 2]> {
         use std::collections::HashMap;

@@ -20,6 +20,7 @@
 //! and when.
 
 use crate::boundary::{PrescribedMotion, Traction};
+use crate::contact::{Contact, NodeView};
 use crate::discretization::Mesh;
 use crate::fbar::{self, Kinematics};
 use crate::lme::{self, LmeError, LmeParams, LmePath};
@@ -76,6 +77,10 @@ pub struct Settings {
     /// nodal motion, so its effect on smooth solutions falls as h^2; it stiffens plastic
     /// mechanisms (G stays elastic), so plastic scenes leave it off. Default 0 (the paper's scheme).
     pub stabilization: f64,
+    /// Axisymmetric kinematics (x = r, y = z): hoop stretch `F33 = r / R`, volumes and masses of
+    /// the ring `2 pi r A`, the hoop stress term `sigma_thetatheta N_a / r` in the radial internal
+    /// force, F-bar with the 3D exponent 1/3 (eq. 13). Default false (plane strain).
+    pub axisymmetric: bool,
 }
 
 impl Default for Settings {
@@ -94,6 +99,7 @@ impl Default for Settings {
             energy_tolerance: 0.25,
             dt_collapse: 1e-3,
             stabilization: 0.0,
+            axisymmetric: false,
         }
     }
 }
@@ -207,12 +213,14 @@ pub struct Energies {
     pub external: f64,
     /// Energy taken out by the damping.
     pub damping: f64,
+    /// Work of the contact forces (walls and bodies in contact, [`crate::contact`]); 0 without contact.
+    pub contact: f64,
 }
 
 impl Energies {
     /// `E_kin + W_int + W_damp - W_ext - E_kin0`, zero for an exact integration.
     pub fn imbalance(&self) -> f64 {
-        self.kinetic + self.internal + self.damping - self.external - self.kinetic0
+        self.kinetic + self.internal + self.damping - self.external - self.contact - self.kinetic0
     }
     /// Kinetic over internal energy: small for a quasi-static result.
     pub fn kinetic_to_internal(&self) -> f64 {
@@ -259,6 +267,8 @@ pub struct Model {
     pub last: StepReport,
     /// Stable step at the start \[s\].
     pub dt_initial: f64,
+    /// Contact (walls, bodies in contact); `None` for a scene with neither: no contact work at all.
+    pub contact: Option<Contact>,
     kinematics: Kinematics,
     grid: CellGrid,
     jbar: Vec<f64>,
@@ -334,8 +344,10 @@ impl Model {
         }
         let mut points = Points::default();
         for (c, cell) in mesh.cells.iter().enumerate() {
-            let area = crate::discretization::polygon_area(&mesh.vertices, cell);
             let xc = crate::discretization::polygon_centroid(&mesh.vertices, cell);
+            // Axisymmetric: the ring of the cell, 2 pi r_c A (Pappus).
+            let ring = if settings.axisymmetric { 2.0 * std::f64::consts::PI * xc.x } else { 1.0 };
+            let area = crate::discretization::polygon_area(&mesh.vertices, cell) * ring;
             let h = cell_spacing(&mesh.vertices, cell);
             points.x0.push(xc);
             points.x.push(xc);
@@ -359,7 +371,7 @@ impl Model {
         if materials.iter().any(|m| m.has_history()) {
             points.hist = vec![PlasticHistory::default(); np];
         }
-        let kinematics = Kinematics::PlaneStrain;
+        let kinematics = if settings.axisymmetric { Kinematics::ThreeD } else { Kinematics::PlaneStrain };
         let n_patches = mesh.n_patches;
         let mut model = Model {
             nodes,
@@ -374,6 +386,7 @@ impl Model {
             energies: Energies::default(),
             last: StepReport::default(),
             dt_initial: 0.0,
+            contact: None,
             kinematics,
             grid: CellGrid::default(),
             jbar: vec![1.0; n_patches],
@@ -457,6 +470,16 @@ impl Model {
             let s = &pts.shape[p];
             let j = pts.vol[p] / pts.vol0[p];
             let m = self.materials[pts.material[p] as usize].p_wave_modulus(j);
+            if self.settings.axisymmetric {
+                // The hoop row of B adds N_a / r to every gradient norm.
+                let ir = 1.0 / pts.x[p].x;
+                let g: f64 = s.grad.iter().zip(&s.n).map(|(g, n)| g.norm() + n * ir).sum();
+                let w = pts.vol[p] * m * g;
+                for (&a, (gr, n)) in s.ids.iter().zip(s.grad.iter().zip(&s.n)) {
+                    rs[a as usize] += w * (gr.norm() + n * ir);
+                }
+                continue;
+            }
             let g: f64 = s.grad.iter().map(|g| g.norm()).sum();
             let w = pts.vol[p] * m * g;
             for (&a, gr) in s.ids.iter().zip(&s.grad) {
@@ -583,6 +606,7 @@ impl Model {
         let g = self.settings.gravity;
         let has_g = g.norm_squared() > 0.0;
         let fbar_on = self.settings.fbar;
+        let axi = self.settings.axisymmetric;
         for p in 0..self.points.x.len() {
             let s = &self.points.shape[p];
             let sig = &self.points.stress[p];
@@ -607,6 +631,13 @@ impl Model {
                 let f = &mut fi[a as usize];
                 f.x += sxx * gr.x + sxy * gr.y;
                 f.y += syx * gr.x + syy * gr.y;
+            }
+            if axi {
+                // Hoop term of the radial internal force, v_p sigma_thetatheta N_a / r_p.
+                let st = sig[(2, 2)] * v / self.points.x[p].x;
+                for (&a, &n) in s.ids.iter().zip(&s.n) {
+                    fi[a as usize].x += st * n;
+                }
             }
             if has_g {
                 let mp = self.points.mass[p];
@@ -729,9 +760,15 @@ impl Model {
                 n.x[a] += n.du[a];
             }
         }
+        // 1b. Contact correction of the prediction (section 2.4, eq. 17-26), only where the scene
+        // has a wall or a second body.
+        if self.contact.is_some() {
+            self.contact_phase(dt, t1);
+        }
 
         // 2.-3. Material points move with N_a(x_p^k); deformation gradient from grad N_a(x_p^k).
         let du = &self.nodes.du;
+        let axi = self.settings.axisymmetric;
         let remap_tol = if self.settings.remap { self.settings.remap_tolerance } else { f64::INFINITY };
         let bad: Option<(usize, f64)> = (
             self.points.x.par_iter_mut(),
@@ -754,8 +791,13 @@ impl Model {
                     dx += d * n;
                     g += d * gr.transpose();
                 }
+                let r_old = x.x;
                 *x += dx;
                 let mut df = Mat3::identity();
+                if axi {
+                    // Hoop stretch increment r_{k+1} / r_k, so that F33 = r / R.
+                    df[(2, 2)] = x.x / r_old;
+                }
                 df[(0, 0)] += g[(0, 0)];
                 df[(0, 1)] += g[(0, 1)];
                 df[(1, 0)] += g[(1, 0)];
@@ -947,6 +989,26 @@ impl Model {
         self.update_stable_dt();
         self.last = StepReport { dt, dt_stable, remapped, nelder_mead };
         Ok(self.last)
+    }
+
+    /// The contact phase (section 2.4): corrects the predicted positions, increments and velocities
+    /// of the nodes in contact and books the work of the contact forces.
+    fn contact_phase(&mut self, dt: f64, t1: f64) {
+        let Some(c) = self.contact.as_mut() else { return };
+        let n = &mut self.nodes;
+        let view = NodeView {
+            x: &mut n.x,
+            du: &mut n.du,
+            v_pred: &mut self.v_pred,
+            mass: &n.mass,
+            prescribed: &n.prescribed,
+        };
+        self.energies.contact += c.correct(view, dt, t1);
+    }
+
+    /// Linear momentum `sum_a m_a v_a` \[N s/m\] of the nodes.
+    pub fn momentum(&self) -> Vec2 {
+        self.nodes.mass.iter().zip(&self.nodes.v).map(|(&m, v)| v * m).sum()
     }
 
     /// Stored elastic energy `sum_p V0_p W(F_p)` \[J/m\] where the materials are hyperelastic

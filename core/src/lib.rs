@@ -12,6 +12,7 @@
 //! | [`material`] | the constitutive models behind one trait | section 2.3, Algorithm 3 |
 //! | [`fbar`] | F-bar patches and the projected deformation gradient | eq. 9-13 |
 //! | [`boundary`] | prescribed motion, tractions, gravity | eq. 15 |
+//! | [`contact`] | node-based master-slave contact, Coulomb friction, rigid walls | eq. 17-26 |
 //! | [`integrator`] | explicit Newmark central difference, stable step, the OTM step | eq. 16, Algorithm 2 |
 //! | [`observe`] | energies, reactions, quantities of interest | |
 //! | [`scene`] | the TOML scene description and its validation | |
@@ -21,6 +22,7 @@
 //! The core links no I/O-heavy dependency: nalgebra, serde, toml, rayon and thiserror only.
 
 pub mod boundary;
+pub mod contact;
 pub mod cosim;
 pub mod discretization;
 pub mod error;

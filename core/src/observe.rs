@@ -29,6 +29,8 @@ pub fn default_unit(kind: &ResultKind) -> &'static str {
         ResultKind::MechanicalEnergy => "J/m",
         ResultKind::TopStressResultant { .. } => "N/m",
         ResultKind::MaxPlasticStrain => "1",
+        ResultKind::MaxPosition { .. } | ResultKind::Extent { .. } => "m",
+        ResultKind::WallForce { .. } => "N/m",
     }
 }
 
@@ -42,9 +44,17 @@ pub fn nearest_node(model: &Model, at: Vec2) -> usize {
 pub fn reaction(model: &Model, region: &Region, c: usize) -> f64 {
     let tol = 1e-9 * crate::scene::bbox_size(&model.nodes.x0);
     (0..model.nodes.x0.len())
-        .filter(|&a| model.nodes.prescribed[a][c] && region.contains(model.nodes.x0[a], tol))
+        .filter(|&a| model.nodes.prescribed[a][c] && region.selects(model.nodes.x0[a], model.nodes.body[a], tol))
         .map(|a| model.nodes.reaction[a][c])
         .sum()
+}
+
+/// Smallest and largest current coordinate `c` over the active nodes (of `body`, default all) \[m\].
+pub fn coordinate_range(model: &Model, c: usize, body: Option<usize>) -> (f64, f64) {
+    let n = &model.nodes;
+    (0..n.x.len())
+        .filter(|&a| n.mass[a] > 0.0 && body.is_none_or(|b| b == n.body[a] as usize))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), a| (lo.min(n.x[a][c]), hi.max(n.x[a][c])))
 }
 
 /// Checkerboard measure of the pressure field: the RMS jump of the pressure between
@@ -104,7 +114,7 @@ impl Tracker {
                 // The top material points: those whose background cell touches the top surface.
                 let y_top = model.nodes.x0.iter().map(|x| x.y).fold(f64::NEG_INFINITY, f64::max);
                 (0..model.points.x0.len())
-                    .filter(|&p| region.contains(model.points.x0[p], tol))
+                    .filter(|&p| region.selects(model.points.x0[p], model.points.body[p], tol))
                     .filter(|&p| model.mesh.cells[p].iter().any(|&a| model.nodes.x0[a as usize].y >= y_top - tol))
                     .collect()
             }
@@ -141,6 +151,16 @@ impl Tracker {
                 scale * top_stress_resultant(model, region, &self.points)
             }
             ResultKind::MaxPlasticStrain => model.points.hist.iter().map(|h| h.eps_p).fold(0.0, f64::max),
+            ResultKind::MaxPosition { component, body } => {
+                coordinate_range(model, component.index(), *body).1
+            }
+            ResultKind::Extent { component, body } => {
+                let (lo, hi) = coordinate_range(model, component.index(), *body);
+                hi - lo
+            }
+            ResultKind::WallForce { wall, component, scale } => {
+                scale * model.contact.as_ref().and_then(|c| c.wall_force.get(*wall)).map_or(0.0, |f| f[component.index()])
+            }
         }
     }
 

@@ -36,6 +36,7 @@
 //! ```
 
 use crate::boundary::{PrescribedMotion, TimeLaw, Traction};
+use crate::contact::{Contact, ContactPair, Master, Wall};
 use crate::discretization::{CellKind, Mesh};
 use crate::integrator::{Model, Settings, StepError};
 use crate::material::common::{Hardening, Perzyna};
@@ -99,6 +100,74 @@ pub struct Scene {
     /// What the run writes.
     #[serde(default)]
     pub output: OutputSpec,
+    /// Further bodies, each with its own mesh and material. The scene's `mesh` and `material` are
+    /// body 0; `body[i]` is body `i + 1`.
+    #[serde(default)]
+    pub body: Vec<BodySpec>,
+    /// Rigid walls (contact masters with prescribed motion, section 2.4).
+    #[serde(default)]
+    pub wall: Vec<WallSpec>,
+    /// Master-slave contact between bodies (section 2.4).
+    #[serde(default)]
+    pub contact: Vec<ContactSpec>,
+}
+
+/// A further body: its own background mesh and material.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BodySpec {
+    /// Free name.
+    #[serde(default)]
+    pub name: String,
+    pub mesh: MeshSpec,
+    pub material: MaterialSpec,
+    /// Initial velocity of the body's nodes \[m/s\]; default the scene's `initial.velocity`.
+    #[serde(default)]
+    pub velocity: Option<[f64; 2]>,
+}
+
+/// A rigid straight wall from `from` to `to` \[m\]; the admissible side is on the left of
+/// `from -> to` (a floor runs in +x). It moves by `displacement * law(t / duration)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    pub from: [f64; 2],
+    pub to: [f64; 2],
+    /// Coulomb friction coefficient. Default 0 (frictionless).
+    #[serde(default)]
+    pub friction: f64,
+    /// Bodies the wall acts on (their boundary nodes are the slaves). Default all.
+    #[serde(default)]
+    pub bodies: Option<Vec<usize>>,
+    /// Final displacement \[m\]. Default none.
+    #[serde(default)]
+    pub displacement: [f64; 2],
+    #[serde(default)]
+    pub law: TimeLaw,
+    /// \[s\]
+    #[serde(default = "d_one")]
+    pub duration: f64,
+}
+
+/// Contact of the boundary nodes of body `slave` against the boundary edges of body `master`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactSpec {
+    pub master: usize,
+    pub slave: usize,
+    /// Coulomb friction coefficient. Default 0 (frictionless).
+    #[serde(default)]
+    pub friction: f64,
+}
+
+/// Kinematics of the 2D model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum KinematicsSpec {
+    #[default]
+    PlaneStrain,
+    /// x = r, y = z (see `Settings::axisymmetric`).
+    Axisymmetric,
 }
 
 /// Kind of background mesh.
@@ -139,6 +208,43 @@ pub struct MeshSpec {
     /// plasticity): a J2 block in plane-strain compression then yields 30% low.
     #[serde(default = "default_patch")]
     pub fbar_patch: usize,
+}
+
+impl MeshSpec {
+    /// Check the ranges; `key` names the table in errors.
+    pub fn validate(&self, key: &str) -> Result<(), SceneError> {
+        let m = self;
+        if m.divisions == 0 || m.divisions > 4096 {
+            return Err(invalid(&format!("{key}.divisions"), m.divisions, "must lie in 1..=4096"));
+        }
+        if m.fbar_patch == 0 {
+            return Err(invalid(&format!("{key}.fbar_patch"), m.fbar_patch, "must be >= 1"));
+        }
+        if m.kind == MeshKind::Rectangle {
+            for (k, v) in [("width", m.width), ("height", m.height)] {
+                let k = format!("{key}.{k}");
+                match v {
+                    None => return Err(SceneError::Key { key: k, reason: "required for a rectangle".into() }),
+                    Some(v) if !(v.is_finite() && v > 0.0) => return Err(invalid(&k, v, "must be finite and > 0")),
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The background mesh.
+    pub fn build(&self) -> Mesh {
+        let m = self;
+        match m.kind {
+            MeshKind::Cook => Mesh::cook(m.divisions, m.element, m.fbar_patch),
+            MeshKind::Rectangle => {
+                let (w, h) = (m.width.unwrap_or(1.0), m.height.unwrap_or(1.0));
+                let ny = m.divisions_y.unwrap_or(((m.divisions as f64) * h / w).round().max(1.0) as usize);
+                Mesh::rectangle(Vec2::new(m.origin[0], m.origin[1]), w, h, m.divisions, ny, m.element, m.fbar_patch)
+            }
+        }
+    }
 }
 
 fn default_element() -> CellKind {
@@ -331,6 +437,9 @@ pub struct SolverSpec {
     /// Stop after this many steps (a guard against a run that would never end). Default 1e8.
     #[serde(default = "d_max_steps")]
     pub max_steps: u64,
+    /// `plane_strain` (default) or `axisymmetric`.
+    #[serde(default)]
+    pub kinematics: KinematicsSpec,
 }
 
 fn d_gamma() -> f64 {
@@ -367,9 +476,17 @@ pub struct Region {
     pub x: Option<[f64; 2]>,
     #[serde(default)]
     pub y: Option<[f64; 2]>,
+    /// Only nodes (points) of this body. Default any body.
+    #[serde(default)]
+    pub body: Option<usize>,
 }
 
 impl Region {
+    /// Whether `p` of body `body` lies in the region, with tolerance `tol` \[m\].
+    pub fn selects(&self, p: Vec2, body: u16, tol: f64) -> bool {
+        self.body.is_none_or(|b| b == body as usize) && self.contains(p, tol)
+    }
+
     /// Whether `p` lies in the region, with tolerance `tol` \[m\].
     pub fn contains(&self, p: Vec2, tol: f64) -> bool {
         let inside = |r: Option<[f64; 2]>, v: f64| r.is_none_or(|[a, b]| v >= a.min(b) - tol && v <= a.max(b) + tol);
@@ -499,6 +616,27 @@ pub enum ResultKind {
     },
     /// Largest equivalent plastic strain over the points.
     MaxPlasticStrain,
+    /// Largest current coordinate over the nodes (of `body`, default all) \[m\]: e.g. the
+    /// mushroom radius of the Taylor bar.
+    MaxPosition {
+        component: Component,
+        #[serde(default)]
+        body: Option<usize>,
+    },
+    /// Current extent `max - min` of a coordinate over the nodes (of `body`, default all) \[m\]:
+    /// e.g. the length of the Taylor bar.
+    Extent {
+        component: Component,
+        #[serde(default)]
+        body: Option<usize>,
+    },
+    /// `scale` times the mean force that wall `wall` exerted on the bodies in the last step \[N/m\].
+    WallForce {
+        wall: usize,
+        component: Component,
+        #[serde(default = "d_one")]
+        scale: f64,
+    },
 }
 
 fn d_one() -> f64 {
@@ -672,22 +810,7 @@ impl Scene {
 
     /// Check ranges that serde cannot.
     pub fn validate(&self) -> Result<(), SceneError> {
-        let m = &self.mesh;
-        if m.divisions == 0 || m.divisions > 4096 {
-            return Err(invalid("mesh.divisions", m.divisions, "must lie in 1..=4096"));
-        }
-        if m.fbar_patch == 0 {
-            return Err(invalid("mesh.fbar_patch", m.fbar_patch, "must be >= 1"));
-        }
-        if m.kind == MeshKind::Rectangle {
-            for (k, v) in [("mesh.width", m.width), ("mesh.height", m.height)] {
-                match v {
-                    None => return Err(SceneError::Key { key: k.into(), reason: "required for a rectangle".into() }),
-                    Some(v) if !(v.is_finite() && v > 0.0) => return Err(invalid(k, v, "must be finite and > 0")),
-                    _ => {}
-                }
-            }
-        }
+        self.mesh.validate("mesh")?;
         let s = &self.solver;
         let pos = |k: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
@@ -728,20 +851,70 @@ impl Scene {
             }
         }
         self.material.build()?;
+        for (i, b) in self.body.iter().enumerate() {
+            b.mesh.validate(&format!("body.{i}.mesh"))?;
+            b.material.build()?;
+        }
+        let nb = self.body.len() + 1;
+        for (i, c) in self.contact.iter().enumerate() {
+            for (k, v) in [("master", c.master), ("slave", c.slave)] {
+                if v >= nb {
+                    return Err(invalid(&format!("contact.{i}.{k}"), v, &format!("no such body (the scene has {nb})")));
+                }
+            }
+            if c.master == c.slave {
+                return Err(invalid(&format!("contact.{i}.slave"), c.slave, "must differ from the master"));
+            }
+            if !(c.friction.is_finite() && c.friction >= 0.0) {
+                return Err(invalid(&format!("contact.{i}.friction"), c.friction, "must be finite and >= 0"));
+            }
+        }
+        for (i, w) in self.wall.iter().enumerate() {
+            if !(w.friction.is_finite() && w.friction >= 0.0) {
+                return Err(invalid(&format!("wall.{i}.friction"), w.friction, "must be finite and >= 0"));
+            }
+            let fin = |v: [f64; 2]| v.iter().all(|x| x.is_finite());
+            if !(fin(w.from) && fin(w.to) && fin(w.displacement)) || w.from == w.to {
+                return Err(invalid(
+                    &format!("wall.{i}"),
+                    format!("from {:?} to {:?}", w.from, w.to),
+                    "needs two distinct finite end points and a finite displacement",
+                ));
+            }
+            pos(&format!("wall.{i}.duration"), w.duration)?;
+            if let Some(b) = w.bodies.as_ref().and_then(|b| b.iter().find(|&&b| b >= nb)) {
+                return Err(invalid(&format!("wall.{i}.bodies"), b, &format!("no such body (the scene has {nb})")));
+            }
+        }
+        if self.solver.kinematics == KinematicsSpec::Axisymmetric {
+            if !self.traction.is_empty() {
+                return Err(SceneError::Key {
+                    key: "traction".into(),
+                    reason: "tractions are plane-strain only (not weighted by 2 pi r): not allowed with solver.kinematics = \"axisymmetric\"".into(),
+                });
+            }
+            let mesh = self.full_mesh().0;
+            if let Some(x) = mesh.vertices.iter().find(|v| v.x < -1e-12 * bbox_size(&mesh.vertices)) {
+                return Err(invalid("mesh", format!("vertex at r = {}", x.x), "axisymmetric meshes need r >= 0"));
+            }
+        }
         Ok(())
     }
 
-    /// The background mesh of the scene.
+    /// The background mesh of body 0.
     pub fn mesh(&self) -> Mesh {
-        let m = &self.mesh;
-        match m.kind {
-            MeshKind::Cook => Mesh::cook(m.divisions, m.element, m.fbar_patch),
-            MeshKind::Rectangle => {
-                let (w, h) = (m.width.unwrap_or(1.0), m.height.unwrap_or(1.0));
-                let ny = m.divisions_y.unwrap_or(((m.divisions as f64) * h / w).round().max(1.0) as usize);
-                Mesh::rectangle(Vec2::new(m.origin[0], m.origin[1]), w, h, m.divisions, ny, m.element, m.fbar_patch)
-            }
+        self.mesh.build()
+    }
+
+    /// The meshes of all bodies merged (no shared vertex), with the body of every cell.
+    pub fn full_mesh(&self) -> (Mesh, Vec<u16>) {
+        let mut mesh = self.mesh();
+        let mut cell_body = vec![0u16; mesh.cells.len()];
+        for (i, b) in self.body.iter().enumerate() {
+            mesh.append(&b.mesh.build());
+            cell_body.resize(mesh.cells.len(), (i + 1) as u16);
         }
+        (mesh, cell_body)
     }
 
     /// The solver settings of the scene.
@@ -759,22 +932,31 @@ impl Scene {
             gravity: Vec2::new(s.gravity[0], s.gravity[1]),
             energy_tolerance: s.energy_tolerance,
             stabilization: s.stabilization,
+            axisymmetric: s.kinematics == KinematicsSpec::Axisymmetric,
             ..Settings::default()
         }
     }
 
     /// Build the model: mesh, material points, supports, loads, initial velocities; initialised.
     pub fn build(&self) -> Result<Model, SceneError> {
-        let mesh = self.mesh();
-        let (material, density) = self.material.build()?;
-        let nc = mesh.cells.len();
+        let (mesh, cell_body) = self.full_mesh();
+        let mut materials = Vec::new();
+        let mut densities = Vec::new();
+        for m in std::iter::once(&self.material).chain(self.body.iter().map(|b| &b.material)) {
+            let (material, density) = m.build()?;
+            materials.push(material);
+            densities.push(density);
+        }
         let size = bbox_size(&mesh.vertices);
         let tol = 1e-9 * size;
         let boundary = mesh.boundary_edges();
-        let mut model = Model::new(mesh, vec![material], &[density], vec![0; nc], vec![0; nc], self.settings())?;
+        let cell_material = cell_body.clone();
+        let mut model = Model::new(mesh, materials, &densities, cell_material, cell_body, self.settings())?;
         let x0 = model.nodes.x0.clone();
-        let select =
-            |r: &Region| -> Vec<u32> { (0..x0.len() as u32).filter(|&a| r.contains(x0[a as usize], tol)).collect() };
+        let nbody = model.nodes.body.clone();
+        let select = |r: &Region| -> Vec<u32> {
+            (0..x0.len() as u32).filter(|&a| r.selects(x0[a as usize], nbody[a as usize], tol)).collect()
+        };
         for (i, f) in self.fixed.iter().enumerate() {
             let nodes = select(&f.region);
             if nodes.is_empty() {
@@ -815,7 +997,10 @@ impl Scene {
             let edges: Vec<[u32; 2]> = boundary
                 .iter()
                 .copied()
-                .filter(|&[a, b]| t.region.contains(x0[a as usize], tol) && t.region.contains(x0[b as usize], tol))
+                .filter(|&[a, b]| {
+                    t.region.selects(x0[a as usize], nbody[a as usize], tol)
+                        && t.region.selects(x0[b as usize], nbody[b as usize], tol)
+                })
                 .collect();
             if edges.is_empty() {
                 return Err(SceneError::Key {
@@ -834,7 +1019,8 @@ impl Scene {
         let (xmin, xmax) = x0.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| (a.min(p.x), b.max(p.x)));
         let len = xmax - xmin;
         for a in 0..x0.len() {
-            let mut v = v0;
+            let b = nbody[a] as usize;
+            let mut v = if b > 0 { self.body[b - 1].velocity.map_or(v0, |v| Vec2::new(v[0], v[1])) } else { v0 };
             if self.initial.axial_mode_amplitude != 0.0 {
                 v.x +=
                     self.initial.axial_mode_amplitude * (std::f64::consts::PI * (x0[a].x - xmin) / (2.0 * len)).sin();
@@ -846,8 +1032,40 @@ impl Scene {
                 model.nodes.v[a].y = v.y;
             }
         }
+        if !self.wall.is_empty() || !self.contact.is_empty() {
+            model.contact = Some(self.build_contact(&boundary, &nbody));
+        }
         model.initialize()?;
         Ok(model)
+    }
+
+    /// Contact pairs: walls against the boundary nodes of their bodies, and body pairs.
+    fn build_contact(&self, boundary: &[[u32; 2]], nbody: &[u16]) -> Contact {
+        // Every node of the slave body is a slave, not only those of the initial boundary: OTM
+        // nodes are convected and interior nodes reach the surface under large flow (the Taylor
+        // bar's foot squeezes interior nodes through the first row within 10 us).
+        let slaves = |b: usize| -> Vec<u32> { (0..nbody.len() as u32).filter(|&a| nbody[a as usize] as usize == b).collect() };
+        let mut walls = Vec::new();
+        let mut pairs = Vec::new();
+        for (i, w) in self.wall.iter().enumerate() {
+            walls.push(Wall {
+                a: Vec2::new(w.from[0], w.from[1]),
+                b: Vec2::new(w.to[0], w.to[1]),
+                displacement: Vec2::new(w.displacement[0], w.displacement[1]),
+                law: w.law,
+                duration: w.duration,
+            });
+            let bodies: Vec<usize> = w.bodies.clone().unwrap_or_else(|| (0..=self.body.len()).collect());
+            for b in bodies {
+                pairs.push(ContactPair { master: Master::Wall(i), slaves: slaves(b), friction: w.friction });
+            }
+        }
+        for c in &self.contact {
+            let edges: Vec<[u32; 2]> =
+                boundary.iter().copied().filter(|&[a, _]| nbody[a as usize] as usize == c.master).collect();
+            pairs.push(ContactPair { master: Master::Body { edges }, slaves: slaves(c.slave), friction: c.friction });
+        }
+        Contact::new(walls, pairs, nbody.len())
     }
 }
 
