@@ -9,7 +9,7 @@ fn main() {
     let mut k = 0;
     let r = sim.run(|m| {
         k += 1;
-        if k % 200 == 0 {
+        if k % std::env::var("EVERY").map_or(200, |v| v.parse().unwrap()) == 0 && m.time >= std::env::var("FROM").map_or(0.0, |v| v.parse().unwrap()) {
             let ymin = m.nodes.x.iter().zip(&m.nodes.mass).filter(|(_, &mm)| mm > 0.0).map(|(x, _)| x.y).fold(f64::INFINITY, f64::min);
             let pymin = m.points.x.iter().map(|x| x.y).fold(f64::INFINITY, f64::min);
             let (ia, _) = m.nodes.x.iter().enumerate().min_by(|a, b| a.1.y.total_cmp(&b.1.y)).unwrap();
@@ -19,5 +19,9 @@ fn main() {
             println!("t {:.3e} dt {:.2e} ymin node {:.3e} point {:.3e} contact {:?} E {:?} p {:?}", m.time, m.last.dt, ymin, pymin, c, m.energies, m.momentum());
         }
     });
+    let m = &sim.model;
+    println!("after: contact {:?} E {:?}", m.contact.as_ref().map(|c| c.last), m.energies);
+    let (ia, _) = m.nodes.v.iter().enumerate().max_by(|a, b| a.1.norm().total_cmp(&b.1.norm())).unwrap();
+    println!("fastest node {ia} body {} x0 {:?} x {:?} v {:?} m {}", m.nodes.body[ia], m.nodes.x0[ia], m.nodes.x[ia], m.nodes.v[ia], m.nodes.mass[ia]);
     println!("{:?}", r.map(|s| s.results));
 }

@@ -154,6 +154,21 @@ fn project(x: Vec2, a: Vec2, b: Vec2) -> Option<(f64, f64)> {
     Some((s, l2.sqrt()))
 }
 
+/// Whether `x` lies inside the closed boundary `edges` (crossing number of a ray towards +x).
+fn inside(x: Vec2, edges: &[[u32; 2]], xs: &[Vec2]) -> bool {
+    let mut c = false;
+    for &[a, b] in edges {
+        let (p, q) = (xs[a as usize], xs[b as usize]);
+        if (p.y > x.y) != (q.y > x.y) {
+            let xc = p.x + (x.y - p.y) * (q.x - p.x) / (q.y - p.y);
+            if xc > x.x {
+                c = !c;
+            }
+        }
+    }
+    c
+}
+
 impl Contact {
     /// A contact set-up for `n_nodes` nodes.
     pub fn new(walls: Vec<Wall>, pairs: Vec<ContactPair>, n_nodes: usize) -> Self {
@@ -175,8 +190,7 @@ impl Contact {
     fn detect(&mut self, pair: usize, nodes: &NodeView, dt: f64, t1: f64) {
         self.hits.clear();
         let p = &self.pairs[pair];
-        // Tolerance on the segment parameter: a slave exactly below a segment end belongs to both
-        // neighbours; the nearer (by |delta|) wins.
+        // Tolerance on the segment parameter of a wall.
         const S_TOL: f64 = 1e-6;
         match &p.master {
             Master::Wall(wi) => {
@@ -231,7 +245,10 @@ impl Contact {
                     for &[ea, eb] in edges {
                         let (xa, xb) = (nodes.x[ea as usize], nodes.x[eb as usize]);
                         let Some((s, len)) = project(x, xa, xb) else { continue };
-                        if !(-S_TOL..=1.0 + S_TOL).contains(&s) {
+                        // Strictly within the segment: a slave beyond its end is in front of the
+                        // neighbouring segment or outside a corner (soil heaving beside a footing
+                        // slides past the footing's corner and must not be pulled back under it).
+                        if !(0.0..=1.0).contains(&s) {
                             continue;
                         }
                         let tang = (xb - xa) / len;
@@ -274,7 +291,10 @@ impl Contact {
                             wall: usize::MAX,
                         });
                     }
-                    if let Some(h) = best {
+                    // A slave behind a segment may still be outside the master (beside a corner,
+                    // where it is in front of the neighbouring segment): keep it only if it lies
+                    // inside the master's boundary (crossing number).
+                    if let Some(h) = best.filter(|_| inside(x, edges, nodes.x)) {
                         self.hits.push(h);
                     }
                 }
