@@ -1,0 +1,196 @@
+//! Contact (section 2.4, eq. 17-26), several bodies, axisymmetry: coarse, fast invariants.
+//!
+//! - two elastic blocks collide: the contact corrections conserve linear momentum to round-off
+//!   every step (and the run as a whole to the accuracy of the lumped-mass update), and the
+//!   penetration left after the correction stays below 1e-9 of the cell size;
+//! - a block on a rigid floor under gravity settles to the hydrostatic reaction rho g H per unit width;
+//! - the Taylor bar (axisymmetric, rigid wall) at a coarse resolution lands near the reference;
+//! - a single-body scene builds no contact at all.
+
+use otm_core::run::{Simulation, Summary};
+use otm_core::scene::Scene;
+
+fn scene(name: &str, sets: &[(&str, String)]) -> Scene {
+    let path = format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+    Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap()
+}
+
+fn value(s: &Summary, name: &str) -> f64 {
+    s.results.iter().find(|r| r.name == name).unwrap_or_else(|| panic!("no result {name}")).value
+}
+
+const TWO_BLOCKS: &str = r#"
+name = "two_blocks"
+[mesh]
+kind = "rectangle"
+width = 0.1
+height = 0.1
+origin = [0.0, 0.0]
+divisions = 4
+element = "tri"
+[material]
+model = "neo_hookean"
+young_modulus = 1.0e7
+poisson_ratio = 0.3
+density = 1000.0
+[solver]
+end_time = 2.0e-3
+[initial]
+velocity = [5.0, 1.0]
+[[body]]
+mesh = { kind = "rectangle", width = 0.1, height = 0.2, origin = [0.1001, -0.03], divisions = 4, element = "tri" }
+material = { model = "neo_hookean", young_modulus = 2.0e7, poisson_ratio = 0.3, density = 1500.0 }
+velocity = [-3.0, 0.0]
+[[contact]]
+master = 1
+slave = 0
+friction = 0.2
+"#;
+
+#[test]
+fn colliding_blocks_conserve_momentum_and_do_not_penetrate() {
+    let sc = Scene::from_toml(TWO_BLOCKS).unwrap();
+    let mut m = sc.build().unwrap();
+    let p0 = m.momentum();
+    let h = 0.025;
+    let (mut active_steps, mut max_impulse, mut max_gap): (usize, f64, f64) = (0, 0.0, 0.0);
+    while m.time < sc.solver.end_time {
+        m.step().unwrap();
+        let c = m.contact.as_ref().unwrap();
+        if c.last.active > 0 {
+            active_steps += 1;
+            max_impulse = max_impulse.max(c.last.impulse.norm());
+            // Penetration left after the correction: slave nodes inside the master's outline.
+            max_gap = max_gap.max(residual_penetration(&m));
+        }
+    }
+    let p1 = m.momentum();
+    let scale = p0.norm();
+    println!(
+        "two blocks: {active_steps} steps in contact, largest net contact impulse {max_impulse:.2e} N s/m \
+         (momentum {scale:.3e}), momentum drift over the run {:.2e}, largest residual penetration {max_gap:.2e} m",
+        (p1 - p0).norm() / scale
+    );
+    assert!(active_steps > 5, "the blocks collided");
+    assert!(max_impulse < 1e-12 * scale, "contact impulse {max_impulse}");
+    // The run as a whole: the lumped masses change as the blocks deform and the velocity is rescaled
+    // by sqrt(m_old / m_new) to keep the kinetic energy (integrator.rs), which is not momentum-exact.
+    assert!((p1 - p0).norm() < 5e-3 * scale, "momentum {p0:?} -> {p1:?}");
+    assert!(max_gap < 1e-9 * h, "penetration {max_gap}");
+    // The blocks bounced: the slave moves left or slower after the collision.
+    let vx0: f64 = (0..m.nodes.x.len()).filter(|&a| m.nodes.body[a] == 0).map(|a| m.nodes.v[a].x * m.nodes.mass[a]).sum();
+    assert!(vx0 < 0.5 * 5.0 * 1000.0 * 0.01, "slave momentum after the collision {vx0}");
+}
+
+/// Largest depth of a slave node behind the master's outline (zero outside).
+fn residual_penetration(m: &otm_core::integrator::Model) -> f64 {
+    let c = m.contact.as_ref().unwrap();
+    let mut worst: f64 = 0.0;
+    for p in &c.pairs {
+        let otm_core::contact::Master::Body { edges } = &p.master else { continue };
+        for &j in &p.slaves {
+            let x = m.nodes.x[j as usize];
+            // Convex master: inside if behind every edge; depth = the smallest distance.
+            let mut depth = f64::INFINITY;
+            for &[a, b] in edges {
+                let (xa, xb) = (m.nodes.x[a as usize], m.nodes.x[b as usize]);
+                let t = (xb - xa).normalize();
+                let g = (x - xa).dot(&otm_core::Vec2::new(t.y, -t.x));
+                depth = depth.min(-g);
+            }
+            worst = worst.max(depth.max(0.0));
+        }
+    }
+    worst
+}
+
+const BLOCK_ON_FLOOR: &str = r#"
+name = "block_on_floor"
+[mesh]
+kind = "rectangle"
+width = 0.5
+height = 1.0
+origin = [0.0, 0.0]
+divisions = 4
+element = "tri"
+[material]
+model = "neo_hookean"
+young_modulus = 1.0e6
+poisson_ratio = 0.3
+density = 2000.0
+[solver]
+end_time = 0.6
+gravity = [0.0, -9.81]
+damping = 60.0
+[[fixed]]
+region = { x = [0.0, 0.0] }
+components = "x"
+[[wall]]
+from = [-1.0, 0.0]
+to = [2.0, 0.0]
+[[result]]
+name = "floor_reaction"
+kind = "wall_force"
+wall = 0
+component = "y"
+"#;
+
+#[test]
+fn block_on_rigid_floor_settles_to_the_hydrostatic_reaction() {
+    let sc = Scene::from_toml(BLOCK_ON_FLOOR).unwrap();
+    let end = sc.solver.end_time;
+    let mut m = sc.build().unwrap();
+    // Mean over the last 0.1 s (nodes at the floor alternate between touching and not from one
+    // step to the next; the impulse per unit time is what the floor carries).
+    let (mut sum, mut time) = (0.0, 0.0);
+    while m.time < end {
+        let r = m.step().unwrap();
+        if m.time > end - 0.1 {
+            sum += m.contact.as_ref().unwrap().wall_force[0].y * r.dt;
+            time += r.dt;
+        }
+    }
+    let r = sum / time;
+    let expected = 2000.0 * 9.81 * 1.0 * 0.5;
+    println!("block on floor: reaction {r:.2} N/m, rho g H W = {expected:.2} N/m, error {:+.3}%", 100.0 * (r / expected - 1.0));
+    assert!((r / expected - 1.0).abs() < 0.01, "reaction {r} against {expected}");
+    let ymin = m.nodes.x.iter().map(|x| x.y).fold(f64::INFINITY, f64::min);
+    assert!(ymin > -1e-12, "a node went through the floor: {ymin}");
+}
+
+#[test]
+fn taylor_bar_coarse() {
+    let mut sim = Simulation::new(scene("taylor_bar", &[("mesh.divisions", "6".into())])).unwrap();
+    let s = sim.run(|_| {}).unwrap();
+    let (r, l) = (value(&s, "mushroom_radius"), value(&s, "final_length"));
+    println!("taylor_bar divisions=6: radius {:.3} mm, length {:.3} mm, {:.1} s, {} steps", r * 1e3, l * 1e3, s.wall_time_s, s.steps);
+    assert!((r / 7.1e-3 - 1.0).abs() < 0.06, "mushroom radius {r}");
+    assert!((l / 21.4e-3 - 1.0).abs() < 0.03, "final length {l}");
+    // The length history is in the results of every history row, and it decreases.
+    let li = sim.trackers.iter().position(|t| t.spec.name == "final_length").unwrap();
+    let hist: Vec<f64> = sim.history.iter().map(|h| h.results[li]).collect();
+    let lmin = hist.iter().cloned().fold(f64::INFINITY, f64::min);
+    assert!((hist[0] - 32.4e-3).abs() < 1e-9 && hist.len() > 20, "length history {hist:?}");
+    assert!(hist[hist.len() / 2] < 0.85 * 32.4e-3 && (l - lmin) < 0.01 * l, "length history {hist:?}");
+    // Nothing went through the wall.
+    assert!(sim.model.nodes.x.iter().all(|x| x.y > -1e-12));
+}
+
+#[test]
+fn single_body_scene_has_no_contact() {
+    let m = scene("footing_vm", &[("mesh.divisions", "10".into())]).build().unwrap();
+    assert!(m.contact.is_none());
+    let m = scene("footing_dp", &[("mesh.divisions", "8".into())]).build().unwrap();
+    assert_eq!(m.contact.as_ref().map(|c| c.pairs.len()), Some(1));
+}
+
+#[test]
+fn contact_keys_are_checked() {
+    let e = Scene::from_toml(&TWO_BLOCKS.replace("master = 1", "master = 3")).unwrap_err().to_string();
+    assert!(e.contains("contact.0.master") && e.contains("no such body"), "{e}");
+    let e = Scene::from_toml(&TWO_BLOCKS.replace("friction = 0.2", "friction = 0.2\nbogus = 1")).unwrap_err().to_string();
+    assert!(e.contains("bogus"), "{e}");
+    let e = Scene::from_toml(&BLOCK_ON_FLOOR.replace("to = [2.0, 0.0]", "to = [-1.0, 0.0]")).unwrap_err().to_string();
+    assert!(e.contains("wall.0"), "{e}");
+}
