@@ -444,8 +444,15 @@ mod tests {
 
     #[test]
     fn rigid_wall_removes_penetration() {
-        let wall = Wall { a: Vec2::new(-1.0, 0.0), b: Vec2::new(1.0, 0.0), displacement: Vec2::zeros(), law: TimeLaw::Constant, duration: 1.0 };
-        let mut c = Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
+        let wall = Wall {
+            a: Vec2::new(-1.0, 0.0),
+            b: Vec2::new(1.0, 0.0),
+            displacement: Vec2::zeros(),
+            law: TimeLaw::Constant,
+            duration: 1.0,
+        };
+        let mut c =
+            Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
         let dt = 1e-3;
         let mut x = [Vec2::new(0.2, -1e-4)];
         let mut du = [Vec2::new(0.0, -2e-4)];

@@ -996,13 +996,8 @@ impl Model {
     fn contact_phase(&mut self, dt: f64, t1: f64) {
         let Some(c) = self.contact.as_mut() else { return };
         let n = &mut self.nodes;
-        let view = NodeView {
-            x: &mut n.x,
-            du: &mut n.du,
-            v_pred: &mut self.v_pred,
-            mass: &n.mass,
-            prescribed: &n.prescribed,
-        };
+        let view =
+            NodeView { x: &mut n.x, du: &mut n.du, v_pred: &mut self.v_pred, mass: &n.mass, prescribed: &n.prescribed };
         self.energies.contact += c.correct(view, dt, t1);
     }
 

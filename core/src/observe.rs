@@ -151,15 +151,14 @@ impl Tracker {
                 scale * top_stress_resultant(model, region, &self.points)
             }
             ResultKind::MaxPlasticStrain => model.points.hist.iter().map(|h| h.eps_p).fold(0.0, f64::max),
-            ResultKind::MaxPosition { component, body } => {
-                coordinate_range(model, component.index(), *body).1
-            }
+            ResultKind::MaxPosition { component, body } => coordinate_range(model, component.index(), *body).1,
             ResultKind::Extent { component, body } => {
                 let (lo, hi) = coordinate_range(model, component.index(), *body);
                 hi - lo
             }
             ResultKind::WallForce { wall, component, scale } => {
-                scale * model.contact.as_ref().and_then(|c| c.wall_force.get(*wall)).map_or(0.0, |f| f[component.index()])
+                scale
+                    * model.contact.as_ref().and_then(|c| c.wall_force.get(*wall)).map_or(0.0, |f| f[component.index()])
             }
         }
     }

@@ -1044,7 +1044,8 @@ impl Scene {
         // Every node of the slave body is a slave, not only those of the initial boundary: OTM
         // nodes are convected and interior nodes reach the surface under large flow (the Taylor
         // bar's foot squeezes interior nodes through the first row within 10 us).
-        let slaves = |b: usize| -> Vec<u32> { (0..nbody.len() as u32).filter(|&a| nbody[a as usize] as usize == b).collect() };
+        let slaves =
+            |b: usize| -> Vec<u32> { (0..nbody.len() as u32).filter(|&a| nbody[a as usize] as usize == b).collect() };
         let mut walls = Vec::new();
         let mut pairs = Vec::new();
         for (i, w) in self.wall.iter().enumerate() {

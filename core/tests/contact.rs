@@ -79,7 +79,8 @@ fn colliding_blocks_conserve_momentum_and_do_not_penetrate() {
     assert!((p1 - p0).norm() < 5e-3 * scale, "momentum {p0:?} -> {p1:?}");
     assert!(max_gap < 1e-9 * h, "penetration {max_gap}");
     // The blocks bounced: the slave moves left or slower after the collision.
-    let vx0: f64 = (0..m.nodes.x.len()).filter(|&a| m.nodes.body[a] == 0).map(|a| m.nodes.v[a].x * m.nodes.mass[a]).sum();
+    let vx0: f64 =
+        (0..m.nodes.x.len()).filter(|&a| m.nodes.body[a] == 0).map(|a| m.nodes.v[a].x * m.nodes.mass[a]).sum();
     assert!(vx0 < 0.5 * 5.0 * 1000.0 * 0.01, "slave momentum after the collision {vx0}");
 }
 
@@ -153,7 +154,10 @@ fn block_on_rigid_floor_settles_to_the_hydrostatic_reaction() {
     }
     let r = sum / time;
     let expected = 2000.0 * 9.81 * 1.0 * 0.5;
-    println!("block on floor: reaction {r:.2} N/m, rho g H W = {expected:.2} N/m, error {:+.3}%", 100.0 * (r / expected - 1.0));
+    println!(
+        "block on floor: reaction {r:.2} N/m, rho g H W = {expected:.2} N/m, error {:+.3}%",
+        100.0 * (r / expected - 1.0)
+    );
     assert!((r / expected - 1.0).abs() < 0.01, "reaction {r} against {expected}");
     let ymin = m.nodes.x.iter().map(|x| x.y).fold(f64::INFINITY, f64::min);
     assert!(ymin > -1e-12, "a node went through the floor: {ymin}");
@@ -164,7 +168,13 @@ fn taylor_bar_coarse() {
     let mut sim = Simulation::new(scene("taylor_bar", &[("mesh.divisions", "6".into())])).unwrap();
     let s = sim.run(|_| {}).unwrap();
     let (r, l) = (value(&s, "mushroom_radius"), value(&s, "final_length"));
-    println!("taylor_bar divisions=6: radius {:.3} mm, length {:.3} mm, {:.1} s, {} steps", r * 1e3, l * 1e3, s.wall_time_s, s.steps);
+    println!(
+        "taylor_bar divisions=6: radius {:.3} mm, length {:.3} mm, {:.1} s, {} steps",
+        r * 1e3,
+        l * 1e3,
+        s.wall_time_s,
+        s.steps
+    );
     assert!((r / 7.1e-3 - 1.0).abs() < 0.06, "mushroom radius {r}");
     assert!((l / 21.4e-3 - 1.0).abs() < 0.03, "final length {l}");
     // The length history is in the results of every history row, and it decreases.
@@ -189,7 +199,8 @@ fn single_body_scene_has_no_contact() {
 fn contact_keys_are_checked() {
     let e = Scene::from_toml(&TWO_BLOCKS.replace("master = 1", "master = 3")).unwrap_err().to_string();
     assert!(e.contains("contact.0.master") && e.contains("no such body"), "{e}");
-    let e = Scene::from_toml(&TWO_BLOCKS.replace("friction = 0.2", "friction = 0.2\nbogus = 1")).unwrap_err().to_string();
+    let e =
+        Scene::from_toml(&TWO_BLOCKS.replace("friction = 0.2", "friction = 0.2\nbogus = 1")).unwrap_err().to_string();
     assert!(e.contains("bogus"), "{e}");
     let e = Scene::from_toml(&BLOCK_ON_FLOOR.replace("to = [2.0, 0.0]", "to = [-1.0, 0.0]")).unwrap_err().to_string();
     assert!(e.contains("wall.0"), "{e}");
