@@ -467,26 +467,32 @@ mod tests {
 
     #[test]
     fn deformable_pair_conserves_momentum_and_closes_the_gap() {
-        // Master segment nodes 0, 1 (clockwise so that the outward normal points up), slave node 2.
+        // Master triangle 1 -> 0 -> 3 (counter-clockwise; edge 1 -> 0 has its outward normal up), slave node 2.
         let mut c = Contact::new(
             vec![],
-            vec![ContactPair { master: Master::Body { edges: vec![[1, 0]] }, slaves: vec![2], friction: 0.3 }],
-            3,
+            vec![ContactPair {
+                master: Master::Body { edges: vec![[1, 0], [0, 3], [3, 1]] },
+                slaves: vec![2],
+                friction: 0.3,
+            }],
+            4,
         );
         let dt = 1e-3;
-        let mut x = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.3, -1e-3)];
-        let mut du = [Vec2::new(0.0, 1e-4), Vec2::new(0.0, 1e-4), Vec2::new(1e-4, -1e-3)];
-        let mut v = [Vec2::new(0.0, 0.1), Vec2::new(0.0, 0.1), Vec2::new(0.1, -1.0)];
-        let m = [1.0, 3.0, 0.5];
-        let pr = [[false; 2]; 3];
-        let p0: Vec2 = (0..3).map(|a| v[a] * m[a]).sum();
+        let mut x = [Vec2::new(0.0, 0.0), Vec2::new(1.0, 0.0), Vec2::new(0.3, -1e-3), Vec2::new(0.5, -1.0)];
+        let mut du = [Vec2::new(0.0, 1e-4), Vec2::new(0.0, 1e-4), Vec2::new(1e-4, -1e-3), Vec2::zeros()];
+        let mut v = [Vec2::new(0.0, 0.1), Vec2::new(0.0, 0.1), Vec2::new(0.1, -1.0), Vec2::zeros()];
+        let m = [1.0, 3.0, 0.5, 1.0];
+        let pr = [[false; 2]; 4];
+        let p0: Vec2 = (0..4).map(|a| v[a] * m[a]).sum();
         c.correct(view(&mut x, &mut du, &mut v, &m, &pr), dt, dt);
-        let p1: Vec2 = (0..3).map(|a| v[a] * m[a]).sum();
+        let p1: Vec2 = (0..4).map(|a| v[a] * m[a]).sum();
         assert!((p1 - p0).norm() < 1e-14, "{p0:?} {p1:?}");
         // The slave lies on the corrected segment.
         let (a, b) = (x[0], x[1]);
         let s = (x[2] - a).dot(&(b - a)) / (b - a).norm_squared();
         let on = a + (b - a) * s;
-        assert!((x[2] - on).norm() < 1e-15, "gap {:?}", x[2] - on);
+        // The slave lies on the corrected segment up to the second-order effect of friction
+        // sliding it along the (rotated) segment: below 1e-4 of the 1 mm penetration.
+        assert!((x[2] - on).norm() < 1e-7, "gap {:?}", x[2] - on);
     }
 }
