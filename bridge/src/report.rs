@@ -40,7 +40,13 @@ const CASES: &[Case] = &[
         quick: &[16],
         paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
     },
-    Case { scene: "taylor_bar", full: &[4, 8, 16], quick: &[4], paper: None },
+    Case {
+        scene: "footing_dp_body",
+        full: &[16, 32],
+        quick: &[],
+        paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
+    },
+    Case { scene: "taylor_bar", full: &[4, 8, 12], quick: &[4], paper: None },
 ];
 
 /// One row of the report.

@@ -191,7 +191,7 @@ fn taylor_bar_coarse() {
 fn single_body_scene_has_no_contact() {
     let m = scene("footing_vm", &[("mesh.divisions", "10".into())]).build().unwrap();
     assert!(m.contact.is_none());
-    let m = scene("footing_dp", &[("mesh.divisions", "8".into())]).build().unwrap();
+    let m = scene("footing_dp_body", &[("mesh.divisions", "8".into())]).build().unwrap();
     assert_eq!(m.contact.as_ref().map(|c| c.pairs.len()), Some(1));
 }
 
