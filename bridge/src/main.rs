@@ -52,6 +52,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "reports")]
         out: PathBuf,
+        /// Run only these cases, keeping the other rows of the existing report.
+        #[arg(long = "case")]
+        cases: Vec<String>,
     },
 }
 
@@ -199,8 +202,8 @@ fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Run { scene, set, json, out, quiet } => run(&scene, &set, json, out, quiet),
-        Command::Report { quick, out } => {
-            let rows = report::run(quick, &out, resolve_scene)?;
+        Command::Report { quick, out, cases } => {
+            let rows = report::run(quick, &cases, &out, resolve_scene)?;
             println!("report: {} rows written to {}", rows.len(), out.display());
             Ok(())
         }

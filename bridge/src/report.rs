@@ -98,10 +98,41 @@ fn commit() -> String {
         .unwrap_or_else(|| "unknown".into())
 }
 
-/// Run the cases and write the report into `out`.
-pub fn run(quick: bool, out: &Path, scene_path: impl Fn(&str) -> Result<PathBuf>) -> Result<Vec<Row>> {
+/// Rows of an existing `accuracy.csv` (to refresh some cases only).
+fn read_csv(path: &Path) -> Result<Vec<Row>> {
     let mut rows = Vec::new();
-    for case in CASES {
+    let mut r = csv::Reader::from_path(path)?;
+    for rec in r.records() {
+        let rec = rec?;
+        let f = |i: usize| rec.get(i).unwrap_or("").to_string();
+        let n = |i: usize| f(i).parse::<f64>().unwrap_or(f64::NAN);
+        rows.push(Row {
+            case: f(0),
+            result: f(1),
+            divisions: n(2) as usize,
+            nodes: n(3) as usize,
+            material_points: n(4) as usize,
+            steps: n(5) as u64,
+            wall_time_s: n(6),
+            value: n(7),
+            unit: f(8),
+            reference: n(9),
+            relative_error: n(10),
+        });
+    }
+    Ok(rows)
+}
+
+/// Run the cases (all, or those named in `only`, keeping the other rows of an existing report)
+/// and write the report into `out`.
+pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -> Result<PathBuf>) -> Result<Vec<Row>> {
+    let mut rows = Vec::new();
+    if !only.is_empty() {
+        if let Ok(old) = read_csv(&out.join("accuracy.csv")) {
+            rows.extend(old.into_iter().filter(|r| !only.contains(&r.case)));
+        }
+    }
+    for case in CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.scene)) {
         let path = match scene_path(case.scene) {
             Ok(p) => p,
             Err(_) => {
@@ -141,6 +172,8 @@ pub fn run(quick: bool, out: &Path, scene_path: impl Fn(&str) -> Result<PathBuf>
             }
         }
     }
+    let order = |c: &str| CASES.iter().position(|k| k.scene == c).unwrap_or(usize::MAX);
+    rows.sort_by_key(|r| (order(&r.case), r.divisions));
     std::fs::create_dir_all(out)?;
     write_csv(&rows, &out.join("accuracy.csv"))?;
     write_md(&rows, quick, &out.join("accuracy.md"))?;
