@@ -59,8 +59,9 @@ pub struct Settings {
     pub damping: f64,
     /// Gravity \[m/s^2\]. Default 0.
     pub gravity: Vec2,
-    /// Stop when `|E_kin + W_int + W_damp - W_ext - E_kin0|` exceeds this fraction of the largest
-    /// of those energies. Default 0.25.
+    /// Stop when the energy gain `E_kin + W_int + W_damp - W_ext - E_kin0` exceeds this fraction
+    /// of the largest of those energies (a loss, as contact impacts cause, is not a blow-up).
+    /// Default 0.25.
     pub energy_tolerance: f64,
     /// Stop when the stable step falls below this fraction of the stable step at the start
     /// (a collapsing step means a collapsing cell: extreme distortion or a spurious mode).
@@ -284,6 +285,8 @@ pub struct Model {
     row_sum: Vec<f64>,
     /// Stable step for the next step \[s\].
     dt_stable: f64,
+    /// The node whose Gershgorin row sets the stable step (see [`Model::stable_dt_limit`]).
+    dt_limit_node: usize,
     /// `G A_c / h_c^2` of every cell \[N/m^2\] for the stabilisation.
     stab_k: Vec<f64>,
 }
@@ -401,6 +404,7 @@ impl Model {
             stab_k: Vec::new(),
             row_sum: vec![0.0; nn],
             dt_stable: 0.0,
+            dt_limit_node: 0,
         };
         model.stab_k = (0..np)
             .map(|p| {
@@ -458,6 +462,13 @@ impl Model {
     /// elements in 1D (`dt = h / c`). Recomputed after every step.
     pub fn stable_dt(&self) -> f64 {
         self.dt_stable
+    }
+
+    /// The node that sets the stable step and its body: a stiff or light body that forces a
+    /// small step on the whole model shows here (the CLI prints it).
+    pub fn stable_dt_limit(&self) -> (usize, u16) {
+        let a = self.dt_limit_node.min(self.nodes.body.len().saturating_sub(1));
+        (a, self.nodes.body.get(a).copied().unwrap_or(0))
     }
 
     fn kinetic_energy(&self) -> f64 {
@@ -613,13 +624,16 @@ impl Model {
         // below 1e-9 of the largest count as none (they would only shrink the stable step).
         let tiny = 1e-9 * m.iter().cloned().fold(0.0, f64::max);
         let mut lmax: f64 = 0.0;
-        for (mv, r) in m.iter_mut().zip(rs.iter()) {
+        let mut arg = 0;
+        for (a, (mv, r)) in m.iter_mut().zip(rs.iter()).enumerate() {
             if *mv < tiny {
                 *mv = 0.0;
-            } else {
-                lmax = lmax.max(r / *mv);
+            } else if r / *mv > lmax {
+                lmax = r / *mv;
+                arg = a;
             }
         }
+        self.dt_limit_node = arg;
         self.dt_stable = if lmax > 0.0 { self.settings.cfl * 2.0 / lmax.sqrt() } else { f64::INFINITY };
         for t in &self.tractions {
             t.add_forces(&self.nodes.x0, self.time, &mut self.nodes.f_ext);
@@ -956,9 +970,9 @@ impl Model {
         let e = &self.energies;
         let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs()).max(e.kinetic0);
         let imbalance = e.imbalance();
-        if !imbalance.is_finite()
-            || (scale > 0.0 && imbalance.abs() > self.settings.energy_tolerance * scale && step > 20)
-        {
+        // Only a gain of energy is a blow-up: contact corrections (perfectly plastic impacts) and
+        // remapping take energy out, which the balance shows as a negative imbalance.
+        if !imbalance.is_finite() || (scale > 0.0 && imbalance > self.settings.energy_tolerance * scale && step > 20) {
             return Err(StepError::EnergyGrowth { step, time: t1, imbalance, scale, dt, dt_stable });
         }
 

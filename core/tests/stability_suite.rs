@@ -120,3 +120,35 @@ fn cosimulation_steps_far_longer_and_shorter_than_the_stable_step() {
     println!("stability co-sim step 1e-3 x dt_stable: 50 steps, reaction {r_short:.4e} N/m, time {:.3e} s", c.time());
     assert!(r_short.is_finite());
 }
+
+#[test]
+fn stiff_footing_body_sets_the_step_and_says_so() {
+    let base =
+        Scene::from_file_with(std::path::Path::new(&path("footing_dp_body")), &sets(&[("mesh.divisions", "16")]))
+            .unwrap()
+            .build()
+            .unwrap();
+    let dt_soil = base.stable_dt();
+    for (ratio, e) in [("1e4", "1.0e11"), ("1e6", "1.0e13")] {
+        let s = sets(&[
+            ("mesh.divisions", "16"),
+            ("body.0.material.young_modulus", e),
+            ("solver.end_time", "0.05"),
+            ("prescribed.0.duration", "0.05"),
+            ("prescribed.0.displacement", "-0.002"),
+        ]);
+        let scene = Scene::from_file_with(std::path::Path::new(&path("footing_dp_body")), &s).unwrap();
+        let mut sim = Simulation::new(scene).unwrap();
+        let dt = sim.model.stable_dt();
+        let (node, body) = sim.model.stable_dt_limit();
+        println!("stability footing {ratio} x stiffer than the soil: stable step {dt:.3e} s (soil-limited model {dt_soil:.3e} s), set by node {node} of body {body}");
+        assert_eq!(body, 1, "the stiff footing body sets the step and the model says so");
+        assert!(dt < dt_soil);
+        let r = sim.run(|_| {});
+        report(&format!("footing {ratio} x stiffer, 0.05 s"), &r);
+        match r {
+            Ok(s) => finite(&s),
+            Err(e) => assert!(e.to_string().contains("step "), "{e}"),
+        }
+    }
+}
