@@ -59,9 +59,8 @@ pub struct Settings {
     pub damping: f64,
     /// Gravity \[m/s^2\]. Default 0.
     pub gravity: Vec2,
-    /// Stop when the energy gain `E_kin + W_int + W_damp - W_ext - E_kin0` exceeds this fraction
-    /// of the largest of those energies (a loss, as contact impacts cause, is not a blow-up).
-    /// Default 0.25.
+    /// Stop when `|E_kin + W_int + W_damp - W_ext - W_contact - E_kin0|` exceeds this fraction of
+    /// the largest of those energies. Default 0.25.
     pub energy_tolerance: f64,
     /// Stop when the stable step falls below this fraction of the stable step at the start
     /// (a collapsing step means a collapsing cell: extreme distortion or a spurious mode).
@@ -970,9 +969,15 @@ impl Model {
         let e = &self.energies;
         let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs()).max(e.kinetic0);
         let imbalance = e.imbalance();
-        // Only a gain of energy is a blow-up: contact corrections (perfectly plastic impacts) and
-        // remapping take energy out, which the balance shows as a negative imbalance.
-        if !imbalance.is_finite() || (scale > 0.0 && imbalance > self.settings.energy_tolerance * scale && step > 20) {
+        // Both signs: with contact the balance includes the contact work, and a blow-up has been
+        // seen to show as a large negative imbalance there. Independently of that bookkeeping, the
+        // kinetic energy can never exceed the energy put in (contact, damping and plasticity only
+        // take energy out): twice the input is a blow-up.
+        let input = e.external.max(0.0) + e.kinetic0;
+        if !imbalance.is_finite()
+            || (scale > 0.0 && imbalance.abs() > self.settings.energy_tolerance * scale && step > 20)
+            || (step > 20 && e.kinetic > 2.0 * input + 1e-12 * scale)
+        {
             return Err(StepError::EnergyGrowth { step, time: t1, imbalance, scale, dt, dt_stable });
         }
 
