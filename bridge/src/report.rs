@@ -176,7 +176,7 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
     rows.sort_by_key(|r| (order(&r.case), r.divisions));
     std::fs::create_dir_all(out)?;
     write_csv(&rows, &out.join("accuracy.csv"))?;
-    write_md(&rows, quick, &out.join("accuracy.md"))?;
+    write_md(&rows, quick, only, &out.join("accuracy.md"))?;
     plot(&rows, &out.join("accuracy.svg"), true)?;
     plot(&rows, &out.join("accuracy.png"), false)?;
     Ok(rows)
@@ -215,11 +215,14 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
     crate::write_atomic(path, &w.into_inner()?)
 }
 
-fn write_md(rows: &[Row], quick: bool, path: &Path) -> Result<()> {
+fn write_md(rows: &[Row], quick: bool, only: &[String], path: &Path) -> Result<()> {
     let mut s = String::new();
     writeln!(s, "# Error against run time{}", if quick { " (quick mode)" } else { "" })?;
     writeln!(s)?;
     writeln!(s, "Machine: {}. Date: {}. Commit: {}.", machine(), date(), commit())?;
+    if !only.is_empty() {
+        writeln!(s, "Refreshed at this commit: {}; the other rows come from the previous report.", only.join(", "))?;
+    }
     writeln!(s, "Regenerate with `cargo run --release -- report` (`--quick` for the CI subset).")?;
     writeln!(s)?;
     writeln!(s, "| case | result | divisions | nodes | points | steps | wall time [s] | value | reference | error |")?;
