@@ -152,3 +152,15 @@ fn stiff_footing_body_sets_the_step_and_says_so() {
         }
     }
 }
+
+#[test]
+fn taylor_bar_at_227_and_400_m_per_s() {
+    for v in ["-227.0", "-400.0"] {
+        let r = run("taylor_bar", &[("mesh.divisions", "4"), ("initial.velocity", &format!("[0.0, {v}]"))]);
+        report(&format!("Taylor bar at {} m/s (4 elements across the radius)", v.trim_start_matches('-')), &r);
+        match r {
+            Ok(s) => finite(&s),
+            Err(e) => assert!(e.to_string().contains("step "), "{e}"),
+        }
+    }
+}
