@@ -2,12 +2,16 @@
 //!
 //! ```text
 //! otm run SCENE [--set KEY=VALUE]... [--json] [--out DIR]
+//!         [--mcap FILE] [--zenoh RUN] [--rerun FILE] [--vtk DIR] [--fields-every N] [--lockstep]
+//! otm replay RUN.mcap --zenoh RUN [--speed S]
 //! ```
+//! The outputs are those of the scene's `[output]` table plus those named on the command line.
 //! SCENE is a path to a TOML file or the name of a scene under `examples/scenes/`.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use otm_bridge::{OutputConfig, Outputs, ZenohOptions};
 use otm_core::run::{Simulation, Summary};
 use otm_core::scene::Scene;
 use std::io::Write;
@@ -38,9 +42,109 @@ enum Command {
         /// No progress bar.
         #[arg(long)]
         quiet: bool,
+        #[command(flatten)]
+        outputs: OutputArgs,
+        /// Let a remote model drive the footing over the Zenoh queryable `otm/<run>/step` (needs --zenoh).
+        #[arg(long)]
+        lockstep: bool,
+    },
+    /// Publish a recorded run (MCAP) over Zenoh again.
+    Replay {
+        /// The recording.
+        mcap: PathBuf,
+        #[command(flatten)]
+        zenoh: ZenohArgs,
+        /// Playback speed: 1 as recorded (simulation time), 2 twice as fast, 0 as fast as possible.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
     },
     /// List the scenes under examples/scenes/.
     List,
+}
+
+/// Outputs named on the command line (added to the scene's `[output]` table).
+#[derive(clap::Args, Debug, Default)]
+struct OutputArgs {
+    /// Record an MCAP file (channels /otm/reaction, /otm/points).
+    #[arg(long, value_name = "FILE")]
+    mcap: Option<PathBuf>,
+    /// Record a Rerun `.rrd` file.
+    #[arg(long, value_name = "FILE")]
+    rerun: Option<PathBuf>,
+    /// Write a VTK series (points.pvd, nodes.pvd) into DIR.
+    #[arg(long, value_name = "DIR")]
+    vtk: Option<PathBuf>,
+    /// Fields every N steps (default: output.fields_every).
+    #[arg(long, value_name = "N")]
+    fields_every: Option<u64>,
+    /// Rerun point colour: pressure or plastic_strain.
+    #[arg(long, value_name = "FIELD")]
+    color_by: Option<String>,
+    #[command(flatten)]
+    zenoh: ZenohArgs,
+}
+
+#[derive(clap::Args, Debug, Default)]
+struct ZenohArgs {
+    /// Publish over Zenoh under otm/RUN/ (reaction, fields; step with --lockstep).
+    #[arg(long, value_name = "RUN")]
+    zenoh: Option<String>,
+    /// Zenoh endpoint to listen on (repeatable; default tcp/127.0.0.1:7447 when none is given).
+    #[arg(long, value_name = "ENDPOINT")]
+    zenoh_listen: Vec<String>,
+    /// Zenoh endpoint to connect to (repeatable).
+    #[arg(long, value_name = "ENDPOINT")]
+    zenoh_connect: Vec<String>,
+    /// Turn Zenoh multicast scouting on.
+    #[arg(long)]
+    zenoh_multicast: bool,
+    /// Wait up to S seconds for a subscriber of otm/RUN/reaction before the first step.
+    #[arg(long, value_name = "S")]
+    zenoh_wait: Option<f64>,
+}
+
+impl ZenohArgs {
+    fn merge(&self, base: Option<ZenohOptions>) -> Option<ZenohOptions> {
+        let mut z = match (&self.zenoh, base) {
+            (Some(k), Some(b)) => ZenohOptions { key: k.clone(), ..b },
+            (Some(k), None) => {
+                ZenohOptions { key: k.clone(), listen: vec![], connect: vec![], multicast: false, wait_s: 0.0 }
+            }
+            (None, b) => b?,
+        };
+        if !self.zenoh_listen.is_empty() {
+            z.listen = self.zenoh_listen.clone();
+        }
+        if !self.zenoh_connect.is_empty() {
+            z.connect = self.zenoh_connect.clone();
+        }
+        z.multicast |= self.zenoh_multicast;
+        if let Some(w) = self.zenoh_wait {
+            z.wait_s = w;
+        }
+        Some(z)
+    }
+}
+
+impl OutputArgs {
+    fn config(&self, scene: &Scene) -> Result<OutputConfig> {
+        let mut c = OutputConfig::from_spec(&scene.output);
+        c.mcap = self.mcap.clone().or(c.mcap);
+        c.rerun = self.rerun.clone().or(c.rerun);
+        c.vtk = self.vtk.clone().or(c.vtk);
+        c.zenoh = self.zenoh.merge(c.zenoh);
+        if let Some(n) = self.fields_every {
+            c.fields_every = n;
+        }
+        if let Some(f) = &self.color_by {
+            if !otm_core::scene::OutputSpec::COLOR_FIELDS.contains(&f.as_str()) {
+                bail!("--color-by `{f}`: must be pressure or plastic_strain");
+            }
+            c.color_by = f.clone();
+        }
+        c.check_features()?;
+        Ok(c)
+    }
 }
 
 fn scene_dirs() -> Vec<PathBuf> {
@@ -147,46 +251,136 @@ fn print_summary(s: &Summary, sim: &Simulation) {
     }
 }
 
-fn run(scene: &str, set: &[String], json: bool, out: Option<PathBuf>, quiet: bool) -> Result<()> {
+fn run(
+    scene: &str,
+    set: &[String],
+    json: bool,
+    out: Option<PathBuf>,
+    quiet: bool,
+    oargs: &OutputArgs,
+    lockstep: bool,
+) -> Result<()> {
     let path = resolve_scene(scene)?;
     let sets = parse_sets(set)?;
     let scene = Scene::from_file_with(&path, &sets).with_context(|| format!("scene {}", path.display()))?;
+    let cfg = oargs.config(&scene)?;
+    if lockstep {
+        return run_lockstep(scene, &cfg, json);
+    }
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
     let end = scene.solver.end_time;
     let mut sim = Simulation::new(scene).context("building the model")?;
+    let mut outputs = Outputs::open(&cfg, &sim.scene, &sim.model).context("opening the outputs")?;
+    if !outputs.is_empty() {
+        otm_bridge::install_interrupt()?;
+    }
     let pb = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     pb.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% t={msg} (eta {eta})")
             .expect("valid template"),
     );
+    outputs.observe(&sim.model, false);
     let mut last_pos = 0;
-    let res = sim.run(|m| {
-        let pos = ((m.time / end) * 1000.0) as u64;
-        if pos != last_pos {
-            last_pos = pos;
-            pb.set_position(pos);
-            pb.set_message(format!("{:.3e} s step {} dt {:.2e} s", m.time, m.step, m.last.dt));
-        }
-    });
-    pb.finish_and_clear();
-    // The history is written even when the run stopped early, so the user sees how it got there.
     let csv_path = out.join("history.csv");
+    let res = {
+        let outputs = &mut outputs;
+        let csv_path = &csv_path;
+        sim.run(|m| {
+            let last = m.time >= end * (1.0 - 1e-12);
+            outputs.observe(m, last);
+            let pos = ((m.time / end) * 1000.0) as u64;
+            if pos != last_pos {
+                last_pos = pos;
+                pb.set_position(pos);
+                pb.set_message(format!("{:.3e} s step {} dt {:.2e} s", m.time, m.step, m.last.dt));
+            }
+            if otm_bridge::interrupted() {
+                // Simulation::run has no way to stop from its callback: finish the files here and exit.
+                pb.finish_and_clear();
+                let r = outputs.finish();
+                eprintln!("otm: interrupted at t = {:e} s, step {}; outputs finished", m.time, m.step);
+                if let Err(e) = r {
+                    eprintln!("otm: {e}");
+                }
+                let _ = csv_path;
+                std::process::exit(130);
+            }
+        })
+    };
+    pb.finish_and_clear();
+    let out_seconds = outputs.seconds;
+    let fin = outputs.finish();
+    drop(outputs);
+    // The history is written even when the run stopped early, so the user sees how it got there.
     write_atomic(&csv_path, &history_csv(&sim)?)?;
     let summary = res.with_context(|| format!("run stopped; history so far in {}", csv_path.display()))?;
+    fin.context("outputs")?;
+    print_summary(&summary, &sim);
+    if out_seconds > 0.0 {
+        println!(
+            "outputs          {:.3} s of {:.3} s wall ({:.1}% of the run)",
+            out_seconds,
+            summary.wall_time_s,
+            100.0 * out_seconds / summary.wall_time_s
+        );
+    }
     if json {
-        print_summary(&summary, &sim);
         println!("{}", serde_json::to_string(&summary)?);
     } else {
-        print_summary(&summary, &sim);
         println!("history          {}", csv_path.display());
     }
     Ok(())
 }
 
+#[cfg(feature = "zenoh")]
+fn run_lockstep(scene: Scene, cfg: &OutputConfig, json: bool) -> Result<()> {
+    let Some(z) = cfg.zenoh.clone() else { bail!("--lockstep needs --zenoh RUN (or output.zenoh_key)") };
+    let mut cosim = otm_core::cosim::CoSim::new(scene).context("building the co-simulation")?;
+    // The step queryable has its own session; the outputs publish as in a plain run.
+    let mut outputs = Outputs::open(cfg, cosim.scene(), cosim.model()).context("opening the outputs")?;
+    otm_bridge::install_interrupt()?;
+    let served = otm_bridge::lockstep::serve(&mut cosim, &z, &mut outputs);
+    let fin = outputs.finish();
+    let samples = served.context("lockstep")?;
+    fin.context("outputs")?;
+    let last = samples.last().copied();
+    println!("lockstep         {} steps served, t = {:e} s", samples.len(), cosim.time());
+    if json {
+        println!("{}", serde_json::json!({"served": samples.len(), "last": last}));
+    }
+    Ok(())
+}
+
+#[cfg(not(feature = "zenoh"))]
+fn run_lockstep(_: Scene, _: &OutputConfig, _: bool) -> Result<()> {
+    Err(otm_bridge::BridgeError::Unsupported { output: "lockstep", feature: "zenoh" }.into())
+}
+
+#[cfg(all(feature = "zenoh", feature = "mcap"))]
+fn replay(mcap: &Path, z: &ZenohArgs, speed: f64) -> Result<()> {
+    let Some(o) = z.merge(None) else { bail!("replay needs --zenoh RUN") };
+    if !(speed.is_finite() && speed >= 0.0) {
+        bail!("--speed {speed}: must be finite and >= 0");
+    }
+    otm_bridge::install_interrupt()?;
+    let n = otm_bridge::replay::replay(mcap, &o, speed)?;
+    println!("replayed         {} reaction, {} points messages", n.reaction, n.points);
+    Ok(())
+}
+
+#[cfg(not(all(feature = "zenoh", feature = "mcap")))]
+fn replay(_: &Path, _: &ZenohArgs, _: f64) -> Result<()> {
+    let feature = if cfg!(feature = "mcap") { "zenoh" } else { "mcap" };
+    Err(otm_bridge::BridgeError::Unsupported { output: "replay", feature }.into())
+}
+
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, set, json, out, quiet } => run(&scene, &set, json, out, quiet),
+        Command::Run { scene, set, json, out, quiet, outputs, lockstep } => {
+            run(&scene, &set, json, out, quiet, &outputs, lockstep)
+        }
+        Command::Replay { mcap, zenoh, speed } => replay(&mcap, &zenoh, speed),
         Command::List => {
             for d in scene_dirs() {
                 if let Ok(rd) = std::fs::read_dir(&d) {

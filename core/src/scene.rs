@@ -571,19 +571,96 @@ impl TryFrom<toml::Table> for ResultSpec {
     }
 }
 
-/// Outputs of a run.
+/// Outputs of a run. The streams and recordings (`mcap`, `zenoh_key`, `rerun`, `vtk`) are off when
+/// empty; the `otm` command line can also name them (`--mcap` ...). They are served by `otm-bridge`
+/// built with the matching cargo feature.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSpec {
     /// A row of the CSV history every this many steps (0: only the first and last).
     #[serde(default = "d_hist")]
     pub history_every: u64,
+    /// MCAP recording (channels `/otm/reaction`, `/otm/points`): file path, empty = off.
+    #[serde(default)]
+    pub mcap: String,
+    /// Zenoh run name: keys `otm/<zenoh_key>/reaction`, `fields`, `step`; empty = off.
+    #[serde(default)]
+    pub zenoh_key: String,
+    /// Rerun recording (`.rrd`): file path, empty = off.
+    #[serde(default)]
+    pub rerun: String,
+    /// VTK series for ParaView: a folder for `points.pvd`, `nodes.pvd` and their `.vtu` files; empty = off.
+    #[serde(default)]
+    pub vtk: String,
+    /// Fields (material points, nodes) every this many steps to MCAP, Zenoh, Rerun and VTK (the first
+    /// and last step always). 0: only the first and last.
+    #[serde(default = "d_fields")]
+    pub fields_every: u64,
+    /// Point field that colours `soil/points` in Rerun: "pressure" or "plastic_strain".
+    #[serde(default = "d_color")]
+    pub color_by: String,
+    /// Zenoh endpoints to listen on (default: none when `zenoh_connect` is given, else tcp/127.0.0.1:7447).
+    #[serde(default)]
+    pub zenoh_listen: Vec<String>,
+    /// Zenoh endpoints to connect to.
+    #[serde(default)]
+    pub zenoh_connect: Vec<String>,
+    /// Zenoh multicast scouting (off by default: peers find each other through the endpoints).
+    #[serde(default)]
+    pub zenoh_multicast: bool,
+    /// Seconds to wait, before the first step, for a subscriber of `reaction` (0: do not wait).
+    #[serde(default)]
+    pub zenoh_wait_s: f64,
 }
 
 impl Default for OutputSpec {
     fn default() -> Self {
-        Self { history_every: d_hist() }
+        Self {
+            history_every: d_hist(),
+            mcap: String::new(),
+            zenoh_key: String::new(),
+            rerun: String::new(),
+            vtk: String::new(),
+            fields_every: d_fields(),
+            color_by: d_color(),
+            zenoh_listen: Vec::new(),
+            zenoh_connect: Vec::new(),
+            zenoh_multicast: false,
+            zenoh_wait_s: 0.0,
+        }
     }
+}
+
+impl OutputSpec {
+    /// Field names accepted by `color_by`.
+    pub const COLOR_FIELDS: &'static [&'static str] = &["pressure", "plastic_strain"];
+
+    /// Check the values (called by [`Scene::validate`]).
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if !Self::COLOR_FIELDS.contains(&self.color_by.as_str()) {
+            return Err(invalid("output.color_by", &self.color_by, "must be \"pressure\" or \"plastic_strain\""));
+        }
+        if !(self.zenoh_wait_s.is_finite() && self.zenoh_wait_s >= 0.0) {
+            return Err(invalid("output.zenoh_wait_s", self.zenoh_wait_s, "must be finite and >= 0"));
+        }
+        if self.zenoh_key.contains(['*', '$', '#', '?']) || self.zenoh_key.starts_with('/') || self.zenoh_key.ends_with('/')
+        {
+            return Err(invalid(
+                "output.zenoh_key",
+                &self.zenoh_key,
+                "must be a plain key (no wildcards, no leading or trailing '/')",
+            ));
+        }
+        Ok(())
+    }
+}
+
+fn d_fields() -> u64 {
+    10
+}
+
+fn d_color() -> String {
+    "pressure".into()
 }
 
 fn d_hist() -> u64 {
@@ -728,6 +805,7 @@ impl Scene {
             }
         }
         self.material.build()?;
+        self.output.validate()?;
         Ok(())
     }
 

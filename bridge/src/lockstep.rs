@@ -1,0 +1,101 @@
+//! Lockstep coupling over Zenoh: the queryable `otm/<run>/step`. A remote model sends JSON
+//! `{"time": s, "settlement": m}` (settlement positive down, reached linearly over the interval);
+//! the soil ([`CoSim`]) advances to that time, sub-cycling its stable step, and replies with the
+//! [`Sample`] (JSON) of that time. `{"done": true}` ends the run; so does a time at or past the
+//! scene's end time (that reply has `"last": true`), and SIGINT. An error (a step that failed, time
+//! going backwards) is sent as an error reply and ends the run.
+
+use crate::frame::{Fields, Sample};
+use crate::outputs::{Outputs, ZenohOptions};
+use crate::zenoh_out::{open_session, zerr};
+use crate::BridgeError;
+use otm_core::cosim::CoSim;
+use serde::Deserialize;
+use std::time::Duration;
+use zenoh::Wait;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StepQuery {
+    #[serde(default)]
+    time: Option<f64>,
+    #[serde(default)]
+    settlement: Option<f64>,
+    #[serde(default)]
+    done: bool,
+}
+
+/// Serve `otm/<run>/step` until the remote model is done. Every step's sample and fields go to
+/// `outputs` as in a plain run. Returns the samples replied.
+pub fn serve(cosim: &mut CoSim, o: &ZenohOptions, outputs: &mut Outputs) -> Result<Vec<Sample>, BridgeError> {
+    let session = open_session(o)?;
+    let key = format!("{}/step", o.prefix());
+    let q = session.declare_queryable(key.clone()).wait().map_err(zerr("declaring the step queryable"))?;
+    eprintln!("otm: serving {key}");
+    let end = cosim.scene().solver.end_time;
+    let mut replied = Vec::new();
+    let first = sample(cosim, false)?;
+    outputs.publish(&first, Some(&Fields::of(cosim.model())));
+    let result = loop {
+        if crate::interrupted() {
+            break Ok(());
+        }
+        let query = match q.recv_timeout(Duration::from_millis(50)) {
+            Ok(Some(query)) => query,
+            Ok(None) => continue,
+            Err(e) => break Err(BridgeError::Zenoh(format!("step queryable: {e}"))),
+        };
+        let parsed: Result<StepQuery, String> = match query.payload() {
+            Some(p) => serde_json::from_slice(&p.to_bytes()).map_err(|e| format!("step query: {e}")),
+            None => Err("step query without payload: send {\"time\": s, \"settlement\": m}".into()),
+        };
+        let outcome = parsed.and_then(|sq| {
+            if sq.done {
+                return Ok(None);
+            }
+            let (Some(t), Some(u)) = (sq.time, sq.settlement) else {
+                return Err("step query: needs \"time\" and \"settlement\" (or \"done\": true)".into());
+            };
+            cosim.set_input("footing.settlement", u).map_err(|e| e.to_string())?;
+            cosim.advance(t).map_err(|e| e.to_string())?;
+            let last = t >= end * (1.0 - 1e-12);
+            Ok(Some(sample(cosim, last).map_err(|e| e.to_string())?))
+        });
+        match outcome {
+            Ok(Some(s)) => {
+                let fields = outputs.fields_due(s.step, s.last).then(|| Fields::of(cosim.model()));
+                outputs.publish(&s, fields.as_ref());
+                let body = serde_json::to_vec(&s).map_err(|e| BridgeError::Other(e.to_string()))?;
+                query.reply(query.key_expr().clone(), body).wait().map_err(zerr("replying"))?;
+                replied.push(s);
+                if s.last {
+                    break Ok(());
+                }
+            }
+            Ok(None) => {
+                query.reply(query.key_expr().clone(), "{\"done\": true}").wait().map_err(zerr("replying"))?;
+                break Ok(());
+            }
+            Err(msg) => {
+                let _ = query.reply_err(msg.clone()).wait();
+                break Err(BridgeError::Other(msg));
+            }
+        }
+    };
+    // Let the last reply leave before the session closes.
+    std::thread::sleep(Duration::from_millis(100));
+    q.undeclare().wait().map_err(zerr("undeclaring the step queryable"))?;
+    session.close().wait().map_err(zerr("closing the session"))?;
+    result.map(|_| replied)
+}
+
+fn sample(c: &CoSim, last: bool) -> Result<Sample, BridgeError> {
+    let out = |n: &str| c.output(n).map_err(|e| BridgeError::Other(e.to_string()));
+    Ok(Sample {
+        time: c.time(),
+        step: c.model().step,
+        settlement: out("footing.displacement")?,
+        reaction: out("footing.reaction")?,
+        last,
+    })
+}

@@ -1,0 +1,208 @@
+//! [`Outputs`]: the outputs a run opened, fed with every step.
+
+use crate::frame::{Fields, Footing, Sample};
+use crate::BridgeError;
+use otm_core::integrator::Model;
+use otm_core::scene::{OutputSpec, Scene};
+use std::path::PathBuf;
+
+/// Zenoh session settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ZenohOptions {
+    /// Run name: keys `otm/<key>/reaction`, `otm/<key>/fields`, `otm/<key>/step`.
+    pub key: String,
+    /// Endpoints to listen on; empty with no `connect` means `tcp/127.0.0.1:7447`.
+    pub listen: Vec<String>,
+    pub connect: Vec<String>,
+    /// Multicast scouting (off by default).
+    pub multicast: bool,
+    /// Seconds to wait before the first step for a subscriber of `reaction`.
+    pub wait_s: f64,
+}
+
+impl ZenohOptions {
+    pub fn prefix(&self) -> String {
+        format!("otm/{}", self.key)
+    }
+}
+
+/// Which outputs a run opens.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct OutputConfig {
+    pub mcap: Option<PathBuf>,
+    pub zenoh: Option<ZenohOptions>,
+    pub rerun: Option<PathBuf>,
+    pub vtk: Option<PathBuf>,
+    /// Fields every this many steps (0: first and last only).
+    pub fields_every: u64,
+    /// Point field colouring the Rerun points.
+    pub color_by: String,
+}
+
+fn non_empty(s: &str) -> Option<String> {
+    (!s.trim().is_empty()).then(|| s.trim().to_string())
+}
+
+impl OutputConfig {
+    /// The outputs named by a scene's `[output]` table.
+    pub fn from_spec(o: &OutputSpec) -> Self {
+        Self {
+            mcap: non_empty(&o.mcap).map(PathBuf::from),
+            zenoh: non_empty(&o.zenoh_key).map(|key| ZenohOptions {
+                key,
+                listen: o.zenoh_listen.clone(),
+                connect: o.zenoh_connect.clone(),
+                multicast: o.zenoh_multicast,
+                wait_s: o.zenoh_wait_s,
+            }),
+            rerun: non_empty(&o.rerun).map(PathBuf::from),
+            vtk: non_empty(&o.vtk).map(PathBuf::from),
+            fields_every: o.fields_every,
+            color_by: o.color_by.clone(),
+        }
+    }
+
+    /// Whether no output is named.
+    pub fn is_empty(&self) -> bool {
+        self.mcap.is_none() && self.zenoh.is_none() && self.rerun.is_none() && self.vtk.is_none()
+    }
+
+    /// Refuse the outputs this build cannot serve.
+    pub fn check_features(&self) -> Result<(), BridgeError> {
+        let want = [
+            ("mcap", self.mcap.is_some(), cfg!(feature = "mcap")),
+            ("zenoh", self.zenoh.is_some(), cfg!(feature = "zenoh")),
+            ("rerun", self.rerun.is_some(), cfg!(feature = "rerun")),
+            ("vtk", self.vtk.is_some(), cfg!(feature = "vtk")),
+        ];
+        for (name, asked, built) in want {
+            if asked && !built {
+                return Err(BridgeError::Unsupported { output: name, feature: name });
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One output.
+pub trait Sink {
+    /// Every step.
+    fn sample(&mut self, s: &Sample) -> Result<(), BridgeError>;
+    /// Every `fields_every` steps, the first and the last.
+    fn fields(&mut self, f: &Fields) -> Result<(), BridgeError>;
+    /// Finish files, stop threads, close sessions. Called once.
+    fn finish(&mut self) -> Result<(), BridgeError>;
+    fn name(&self) -> &'static str;
+}
+
+/// The outputs of a run. Dropping it finishes them (errors then are printed to stderr).
+pub struct Outputs {
+    sinks: Vec<Box<dyn Sink>>,
+    footing: Option<Footing>,
+    fields_every: u64,
+    error: Option<BridgeError>,
+    finished: bool,
+    /// Seconds spent in the outputs so far (for the cost measurements).
+    pub seconds: f64,
+}
+
+impl Outputs {
+    /// Open the outputs of `cfg` for a run of `scene` (its model built as `model`).
+    pub fn open(cfg: &OutputConfig, scene: &Scene, model: &Model) -> Result<Self, BridgeError> {
+        cfg.check_features()?;
+        let footing = Footing::of(scene, model);
+        let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
+        if !cfg.is_empty() && footing.is_none() {
+            return Err(BridgeError::NoFooting);
+        }
+        #[cfg(feature = "mcap")]
+        if let Some(p) = &cfg.mcap {
+            sinks.push(Box::new(crate::mcap_out::McapSink::create(p, &scene.name)?));
+        }
+        #[cfg(feature = "zenoh")]
+        if let Some(z) = &cfg.zenoh {
+            sinks.push(Box::new(crate::zenoh_out::ZenohSink::open(z)?));
+        }
+        #[cfg(feature = "rerun")]
+        if let Some(p) = &cfg.rerun {
+            sinks.push(Box::new(crate::rerun_out::RerunSink::create(p, &scene.name, &cfg.color_by)?));
+        }
+        #[cfg(feature = "vtk")]
+        if let Some(d) = &cfg.vtk {
+            sinks.push(Box::new(crate::vtk::VtkSink::create(d)?));
+        }
+        Ok(Self { sinks, footing, fields_every: cfg.fields_every, error: None, finished: false, seconds: 0.0 })
+    }
+
+    /// Whether any output is open.
+    pub fn is_empty(&self) -> bool {
+        self.sinks.is_empty()
+    }
+
+    /// Whether step `step` carries fields.
+    pub fn fields_due(&self, step: u64, last: bool) -> bool {
+        step == 0 || last || (self.fields_every > 0 && step.is_multiple_of(self.fields_every))
+    }
+
+    /// Publish the model after a step (`last`: the final step of the run). A failing output is
+    /// closed and its first error kept for [`finish`](Self::finish); the others go on.
+    pub fn observe(&mut self, m: &Model, last: bool) -> Option<Sample> {
+        if self.sinks.is_empty() {
+            return None;
+        }
+        let sample = self.footing.as_ref()?.sample(m, last);
+        let fields = self.fields_due(m.step, last).then(|| Fields::of(m));
+        self.publish(&sample, fields.as_ref());
+        Some(sample)
+    }
+
+    /// Publish a sample (and fields) computed elsewhere (the lockstep server).
+    pub fn publish(&mut self, sample: &Sample, fields: Option<&Fields>) {
+        let t = std::time::Instant::now();
+        let mut failed = Vec::new();
+        for (i, s) in self.sinks.iter_mut().enumerate() {
+            let r = s.sample(sample).and_then(|_| fields.map_or(Ok(()), |f| s.fields(f)));
+            if let Err(e) = r {
+                eprintln!("otm: output {} failed and is closed: {e}", s.name());
+                failed.push(i);
+                self.error.get_or_insert(e);
+            }
+        }
+        for i in failed.into_iter().rev() {
+            let mut s = self.sinks.remove(i);
+            let _ = s.finish();
+        }
+        self.seconds += t.elapsed().as_secs_f64();
+    }
+
+    /// The footing, when the scene has one.
+    pub fn footing(&self) -> Option<&Footing> {
+        self.footing.as_ref()
+    }
+
+    /// Finish every output; the first error of the run or of finishing.
+    pub fn finish(&mut self) -> Result<(), BridgeError> {
+        if self.finished {
+            return Ok(());
+        }
+        self.finished = true;
+        for s in &mut self.sinks {
+            if let Err(e) = s.finish() {
+                self.error.get_or_insert(e);
+            }
+        }
+        self.sinks.clear();
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(()),
+        }
+    }
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        if let Err(e) = self.finish() {
+            eprintln!("otm: finishing the outputs: {e}");
+        }
+    }
+}
