@@ -1,0 +1,166 @@
+//! Shared by the bridge tests: the `otm` binary (built with the bridge features), the venv with the
+//! reference Python clients, and helpers to run both.
+
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+pub const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+/// Coarse footing: a few hundred material points, a run of a fraction of a second.
+pub const SETS: &[&str] = &["mesh.divisions=6", "solver.end_time=0.3"];
+/// The Python packages the tests install (rerun-sdk pinned to the Rust crate's version).
+pub const PY_PACKAGES: &[&str] = &["eclipse-zenoh", "mcap", "rerun-sdk==0.36.3", "meshio", "numpy"];
+
+/// The cargo target folder this test binary lives in (`<target>/<profile>/deps/test-xxx`).
+pub fn target_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test binary path");
+    exe.ancestors().nth(3).expect("<target>/<profile>/deps/<exe>").to_path_buf()
+}
+
+/// The bridge features the tests build `otm` with: `OTM_BRIDGE_FEATURES` or `full`.
+pub fn features() -> String {
+    std::env::var("OTM_BRIDGE_FEATURES").unwrap_or_else(|_| "full".into())
+}
+
+/// `otm` built with `cargo build --release -p otm-bridge --features <features()>`, once per test binary.
+pub fn otm() -> &'static Path {
+    static OTM: OnceLock<PathBuf> = OnceLock::new();
+    OTM.get_or_init(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let t = std::time::Instant::now();
+        let st = Command::new(&cargo)
+            .args(["build", "--release", "-p", "otm-bridge", "--bin", "otm", "--features", &features()])
+            .env("CARGO_TARGET_DIR", target_dir())
+            .current_dir(ROOT)
+            .status()
+            .expect("run cargo");
+        assert!(st.success(), "building otm with features {} failed: {st}", features());
+        eprintln!("built otm ({}) in {:.1} s", features(), t.elapsed().as_secs_f64());
+        target_dir().join("release/otm")
+    })
+}
+
+/// A venv under the target folder with [`PY_PACKAGES`]; installed by the test itself. When pip
+/// cannot install them (no network, no PyPI) this fails loudly with the reason.
+pub fn python() -> &'static Path {
+    static PY: OnceLock<PathBuf> = OnceLock::new();
+    PY.get_or_init(|| {
+        let venv = target_dir().join("bridge-venv");
+        let py = venv.join("bin/python");
+        let ready = |py: &Path| {
+            Command::new(py)
+                .args(["-c", "import zenoh, mcap, meshio, numpy, rerun; assert rerun.__version__ == '0.36.3'"])
+                .output()
+                .is_ok_and(|o| o.status.success())
+        };
+        if !ready(&py) {
+            let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
+            assert!(
+                st.as_ref().is_ok_and(|s| s.success()),
+                "cannot create a Python venv at {} with `python3 -m venv` ({st:?}): the bridge tests need python3 with venv",
+                venv.display()
+            );
+            let o = Command::new(&py)
+                .args(["-m", "pip", "install", "--disable-pip-version-check"])
+                .args(PY_PACKAGES)
+                .output()
+                .expect("run pip");
+            assert!(
+                o.status.success(),
+                "FAILED to install {PY_PACKAGES:?} with pip into {} (is PyPI reachable?): the bridge tests need them \
+                 and do not skip.\n--- pip stdout\n{}\n--- pip stderr\n{}",
+                venv.display(),
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            assert!(ready(&py), "the Python packages are not importable after pip install");
+        }
+        py
+    })
+}
+
+/// A fresh folder for one test.
+pub fn scratch(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bridge").join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+pub fn scene() -> PathBuf {
+    Path::new(ROOT).join("examples/scenes/footing_vm.toml")
+}
+
+/// `otm run footing_vm --set SETS... --quiet --json ARGS...` in `dir`.
+pub fn otm_run(dir: &Path, sets: &[&str], args: &[&str]) -> Command {
+    let mut c = Command::new(otm());
+    c.current_dir(dir).arg("run").arg(scene()).args(["--quiet", "--json", "--out"]).arg(dir.join("out"));
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.args(args);
+    c
+}
+
+pub fn check(o: &Output, what: &str) -> String {
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert!(
+        o.status.success(),
+        "{what} failed ({}):\n--- stdout\n{out}\n--- stderr\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+/// The summary (`--json`, last line) of a run.
+pub fn summary(stdout: &str) -> serde_json::Value {
+    serde_json::from_str(stdout.lines().last().expect("a last line")).expect("summary JSON")
+}
+
+/// Run `tests/python/bridge_read.py KIND PATH` and parse its JSON.
+pub fn py_read(kind: &str, path: &Path) -> serde_json::Value {
+    let o = Command::new(python())
+        .arg(Path::new(ROOT).join("tests/python/bridge_read.py"))
+        .arg(kind)
+        .arg(path)
+        .output()
+        .expect("run python");
+    let out = check(&o, &format!("bridge_read.py {kind}"));
+    serde_json::from_str(out.lines().last().expect("output")).expect("reader JSON")
+}
+
+/// The steps that carry fields in a run of `steps` steps with `fields_every`.
+pub fn field_steps(steps: u64, every: u64) -> Vec<u64> {
+    (0..=steps).filter(|&s| s == 0 || s == steps || (every > 0 && s % every == 0)).collect()
+}
+
+/// A TCP port free now on the loopback.
+pub fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
+}
+
+/// Per-topic message counts and schema names of an MCAP file, with the Rust reader.
+pub fn rust_mcap(path: &Path) -> (std::collections::BTreeMap<String, usize>, Vec<(String, String)>, Vec<u64>) {
+    let bytes = std::fs::read(path).unwrap();
+    let summary = mcap::Summary::read(&bytes).expect("summary readable").expect("the file has a summary");
+    let mut schemas: Vec<(String, String)> = summary
+        .channels
+        .values()
+        .map(|c| (c.topic.clone(), c.schema.as_ref().map(|s| s.name.clone()).unwrap_or_default()))
+        .collect();
+    schemas.sort();
+    let mut counts = std::collections::BTreeMap::new();
+    let mut steps = Vec::new();
+    for m in mcap::MessageStream::new(&bytes).expect("mcap opens") {
+        let m = m.expect("message reads");
+        *counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
+        if m.channel.topic == "/otm/reaction" {
+            let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+            steps.push(v["step"].as_u64().unwrap());
+        }
+    }
+    (counts, schemas, steps)
+}

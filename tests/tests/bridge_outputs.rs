@@ -1,0 +1,113 @@
+//! The light outputs of the bridge, read back by the reference readers: MCAP (Rust `mcap` crate and
+//! Python `mcap`), VTK (meshio); MCAP files of runs that error out or are interrupted by SIGINT.
+
+mod bridge_common;
+
+use bridge_common::*;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+const EVERY: u64 = 20;
+
+#[test]
+fn mcap_and_vtk_read_back_with_every_message_and_field() {
+    let dir = scratch("mcap_vtk");
+    let every = EVERY.to_string();
+    let o = otm_run(&dir, SETS, &["--mcap", "run.mcap", "--vtk", "vtk", "--fields-every", &every]).output().unwrap();
+    let s = summary(&check(&o, "otm run"));
+    let steps = s["steps"].as_u64().unwrap();
+    let (npts, nnodes) = (s["material_points"].as_u64().unwrap(), s["nodes"].as_u64().unwrap());
+    let fsteps = field_steps(steps, EVERY);
+    eprintln!("{steps} steps, {npts} points, {nnodes} nodes, {} field steps", fsteps.len());
+
+    // Rust reader.
+    let (counts, schemas, rsteps) = rust_mcap(&dir.join("run.mcap"));
+    assert_eq!(counts["/otm/reaction"] as u64, steps + 1, "one reaction per step and the initial state");
+    assert_eq!(counts["/otm/points"], fsteps.len());
+    assert_eq!(rsteps, (0..=steps).collect::<Vec<_>>(), "reaction steps in order");
+    assert_eq!(
+        schemas,
+        vec![
+            ("/otm/points".to_string(), "foxglove.PointCloud".to_string()),
+            ("/otm/reaction".to_string(), "otm.Reaction".to_string())
+        ]
+    );
+
+    // Python reader.
+    let p = py_read("mcap", &dir.join("run.mcap"));
+    assert_eq!(p["topics"]["/otm/reaction"].as_u64().unwrap(), steps + 1);
+    assert_eq!(p["topics"]["/otm/points"].as_u64().unwrap(), fsteps.len() as u64);
+    assert_eq!(p["schemas"]["/otm/points"], serde_json::json!(["foxglove.PointCloud", "jsonschema", "json"]));
+    assert_eq!(p["schemas"]["/otm/reaction"], serde_json::json!(["otm.Reaction", "jsonschema", "json"]));
+    assert!(p["points"].as_array().unwrap().iter().all(|n| n.as_u64() == Some(npts)));
+    assert_eq!(p["times_sorted"], true);
+
+    // meshio reads every .vtu of both series.
+    let v = py_read("vtk", &dir.join("vtk"));
+    for (series, n, fields) in [
+        ("points", npts, vec!["plastic_strain", "pressure", "volume"]),
+        ("nodes", nnodes, vec!["displacement", "velocity"]),
+    ] {
+        let rows = v["series"][series].as_array().unwrap_or_else(|| panic!("no {series}.pvd"));
+        assert_eq!(rows.len(), fsteps.len(), "{series}: one file per field step");
+        for (r, step) in rows.iter().zip(&fsteps) {
+            assert_eq!(r[1].as_str().unwrap(), format!("{series}_{step:06}.vtu"));
+            assert_eq!(r[2].as_u64().unwrap(), n, "{series} point count");
+            assert_eq!(r[3], serde_json::json!(fields));
+        }
+    }
+}
+
+#[test]
+fn a_run_that_names_no_output_writes_none() {
+    let dir = scratch("none");
+    let o = otm_run(&dir, SETS, &[]).output().unwrap();
+    check(&o, "otm run");
+    let mut names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into()).collect();
+    names.sort();
+    assert_eq!(names, vec!["out"], "only the CSV history folder");
+    assert!(!String::from_utf8_lossy(&o.stdout).contains("outputs "), "no output cost line without outputs");
+}
+
+#[test]
+fn a_run_that_errors_out_leaves_a_valid_mcap() {
+    let dir = scratch("error");
+    let mut sets = SETS.to_vec();
+    sets.push("solver.max_steps=30");
+    let o = otm_run(&dir, &sets, &["--mcap", "run.mcap"]).output().unwrap();
+    assert!(!o.status.success(), "max_steps stops the run with an error");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("max_steps"), "{}", String::from_utf8_lossy(&o.stderr));
+    let (counts, _, steps) = rust_mcap(&dir.join("run.mcap"));
+    assert_eq!(counts["/otm/reaction"], 31);
+    assert_eq!(steps.last(), Some(&30));
+    let p = py_read("mcap", &dir.join("run.mcap"));
+    assert_eq!(p["topics"]["/otm/reaction"].as_u64().unwrap(), 31);
+}
+
+#[test]
+fn a_run_interrupted_by_sigint_leaves_a_valid_mcap() {
+    let dir = scratch("sigint");
+    // A run long enough to be interrupted in the middle.
+    let mut child = otm_run(&dir, &["mesh.divisions=20"], &["--mcap", "run.mcap"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mcap = dir.join("run.mcap");
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(child.try_wait().unwrap().is_none(), "the run is still going when interrupted");
+    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(st.success());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "SIGINT exits 130 after finishing the outputs: {err}");
+    assert!(err.contains("interrupted"), "{err}");
+    let (counts, _, steps) = rust_mcap(&mcap);
+    let n = counts["/otm/reaction"];
+    assert!(n > 1, "some steps were recorded");
+    assert_eq!(steps, (0..n as u64).collect::<Vec<_>>());
+    let p = py_read("mcap", &mcap);
+    assert_eq!(p["topics"]["/otm/reaction"].as_u64().unwrap(), n as u64);
+    eprintln!("interrupted after {n} steps");
+}
