@@ -643,7 +643,9 @@ impl OutputSpec {
         if !(self.zenoh_wait_s.is_finite() && self.zenoh_wait_s >= 0.0) {
             return Err(invalid("output.zenoh_wait_s", self.zenoh_wait_s, "must be finite and >= 0"));
         }
-        if self.zenoh_key.contains(['*', '$', '#', '?']) || self.zenoh_key.starts_with('/') || self.zenoh_key.ends_with('/')
+        if self.zenoh_key.contains(['*', '$', '#', '?'])
+            || self.zenoh_key.starts_with('/')
+            || self.zenoh_key.ends_with('/')
         {
             return Err(invalid(
                 "output.zenoh_key",
