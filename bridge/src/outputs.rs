@@ -206,3 +206,42 @@ impl Drop for Outputs {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn scene() -> Scene {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scenes/footing_vm.toml");
+        Scene::from_file_with(std::path::Path::new(path), &[("mesh.divisions".into(), "4".into())]).unwrap()
+    }
+
+    #[test]
+    fn a_scene_that_names_no_output_opens_none() {
+        let s = scene();
+        let cfg = OutputConfig::from_spec(&s.output);
+        assert!(cfg.is_empty());
+        let m = s.build().unwrap();
+        let mut o = Outputs::open(&cfg, &s, &m).unwrap();
+        assert!(o.is_empty());
+        assert_eq!(o.observe(&m, false), None);
+        o.finish().unwrap();
+    }
+
+    #[test]
+    fn outputs_come_from_the_output_table_and_missing_features_are_refused() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scenes/footing_vm.toml");
+        let sets = [("output.zenoh_key".to_string(), "demo".to_string()), ("output.mcap".into(), "a.mcap".into())];
+        let s = Scene::from_file_with(std::path::Path::new(path), &sets).unwrap();
+        let cfg = OutputConfig::from_spec(&s.output);
+        assert_eq!(cfg.zenoh.as_ref().unwrap().prefix(), "otm/demo");
+        assert_eq!(cfg.mcap.as_deref(), Some(std::path::Path::new("a.mcap")));
+        match cfg.check_features() {
+            Ok(()) => assert!(cfg!(feature = "zenoh") && cfg!(feature = "mcap")),
+            Err(e) => assert!(e.to_string().contains("cargo feature"), "{e}"),
+        }
+        let bad = [("output.color_by".to_string(), "nope".to_string())];
+        let e = Scene::from_file_with(std::path::Path::new(path), &bad).unwrap_err().to_string();
+        assert!(e.contains("output.color_by"), "{e}");
+    }
+}

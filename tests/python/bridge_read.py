@@ -59,7 +59,7 @@ def read_rerun(path):
     for chunk in RrdReader(path).stream():
         if chunk.is_static:
             continue
-        p = chunk.entity_path
+        p = "/" + chunk.entity_path.lstrip("/")
         rows[p] = rows.get(p, 0) + chunk.num_rows
         timelines[p] = sorted(set(timelines.get(p, [])) | set(chunk.timeline_names))
     return {"entities": rows, "timelines": timelines}
