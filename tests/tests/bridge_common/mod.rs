@@ -142,8 +142,11 @@ pub fn free_port() -> u16 {
     std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port()
 }
 
+/// Messages per topic, (topic, schema name) pairs, and the steps of the reaction messages.
+pub type McapContents = (std::collections::BTreeMap<String, usize>, Vec<(String, String)>, Vec<u64>);
+
 /// Per-topic message counts and schema names of an MCAP file, with the Rust reader.
-pub fn rust_mcap(path: &Path) -> (std::collections::BTreeMap<String, usize>, Vec<(String, String)>, Vec<u64>) {
+pub fn rust_mcap(path: &Path) -> McapContents {
     let bytes = std::fs::read(path).unwrap();
     let summary = mcap::Summary::read(&bytes).expect("summary readable").expect("the file has a summary");
     let mut schemas: Vec<(String, String)> = summary
