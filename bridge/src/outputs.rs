@@ -236,9 +236,10 @@ mod tests {
         let cfg = OutputConfig::from_spec(&s.output);
         assert_eq!(cfg.zenoh.as_ref().unwrap().prefix(), "otm/demo");
         assert_eq!(cfg.mcap.as_deref(), Some(std::path::Path::new("a.mcap")));
+        let built = cfg!(feature = "zenoh") && cfg!(feature = "mcap");
         match cfg.check_features() {
-            Ok(()) => assert!(cfg!(feature = "zenoh") && cfg!(feature = "mcap")),
-            Err(e) => assert!(e.to_string().contains("cargo feature"), "{e}"),
+            Ok(()) => assert!(built),
+            Err(e) => assert!(!built && e.to_string().contains("cargo feature"), "{e}"),
         }
         let bad = [("output.color_by".to_string(), "nope".to_string())];
         let e = Scene::from_file_with(std::path::Path::new(path), &bad).unwrap_err().to_string();
