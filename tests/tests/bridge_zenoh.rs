@@ -93,7 +93,7 @@ mod structure {
 fn the_python_remote_model_over_step_matches_the_same_coupling_in_process() {
     let dir = scratch("zenoh_step");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
-    let (stop, h) = (0.3, 0.01);
+    let (stop, h): (f64, f64) = (0.3, 0.01);
     let soil = otm_run(&dir, SETS, &["--zenoh", "couple", "--zenoh-listen", &ep, "--lockstep"])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
