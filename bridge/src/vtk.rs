@@ -1,6 +1,6 @@
 //! VTK for ParaView: two `.pvd` series (`points.pvd`, the material points as vertices, and
 //! `nodes.pvd`, the nodes with the background cells) of XML `.vtu` files (ASCII), one pair per
-//! field step.
+//! field step, binary inline (base64) data arrays.
 //!
 //! Written by hand rather than with `vtkio`: its only stable line (0.6) dates from 2021 and the 0.7
 //! line is still a release candidate whose default features build the lz4 and xz C libraries; the
@@ -30,18 +30,26 @@ fn write_atomic(path: &Path, text: &str) -> Result<(), BridgeError> {
     std::fs::rename(&tmp, path).map_err(io("renaming to", path))
 }
 
-fn data_array(out: &mut String, name: &str, comps: usize, values: impl Iterator<Item = f64>) {
-    let _ = write!(out, "        <DataArray type=\"Float64\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"ascii\">\n          ");
-    for (i, v) in values.enumerate() {
-        if i > 0 {
-            out.push(if i % (3 * comps.max(1)) == 0 { '\n' } else { ' ' });
-        }
-        let _ = write!(out, "{v:e}");
-    }
+/// Inline binary data array: base64 of a UInt32 byte count followed by the little-endian values.
+fn data_array(out: &mut String, ty: &str, name: &str, comps: usize, bytes: &[u8]) {
+    use base64::Engine;
+    let _ = write!(
+        out,
+        "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{comps}\" format=\"binary\">\n          "
+    );
+    let mut b = Vec::with_capacity(4 + bytes.len());
+    b.extend_from_slice(&(bytes.len() as u32).to_le_bytes());
+    b.extend_from_slice(bytes);
+    base64::engine::general_purpose::STANDARD.encode_string(&b, out);
     out.push_str("\n        </DataArray>\n");
 }
 
-/// One `.vtu` text: `x` the points (z = 0), `cells` their connectivity (with VTK types), point data.
+fn f64s(v: impl Iterator<Item = f64>) -> Vec<u8> {
+    v.flat_map(f64::to_le_bytes).collect()
+}
+
+/// One `.vtu` text (binary inline, base64): `x` the points (z = 0), `cells` their connectivity
+/// (vertices when empty), point data as (name, components, values).
 pub fn vtu(x: &[[f64; 2]], cells: &[Vec<u32>], point_data: &[(&str, usize, Vec<f64>)]) -> String {
     let vertex_cells: Vec<Vec<u32>>;
     let cells = if cells.is_empty() {
@@ -51,9 +59,7 @@ pub fn vtu(x: &[[f64; 2]], cells: &[Vec<u32>], point_data: &[(&str, usize, Vec<f
         cells
     };
     let mut s = String::with_capacity(64 * x.len());
-    s.push_str(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n",
-    );
+    s.push_str("<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt32\">\n");
     let _ = writeln!(
         s,
         "  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
@@ -62,42 +68,35 @@ pub fn vtu(x: &[[f64; 2]], cells: &[Vec<u32>], point_data: &[(&str, usize, Vec<f
     );
     s.push_str("      <PointData>\n");
     for (name, comps, v) in point_data {
-        data_array(&mut s, name, *comps, v.iter().copied());
+        data_array(&mut s, "Float64", name, *comps, &f64s(v.iter().copied()));
     }
     s.push_str("      </PointData>\n      <Points>\n");
-    data_array(&mut s, "Points", 3, x.iter().flat_map(|p| [p[0], p[1], 0.0]));
+    data_array(&mut s, "Float64", "Points", 3, &f64s(x.iter().flat_map(|p| [p[0], p[1], 0.0])));
     s.push_str("      </Points>\n      <Cells>\n");
-    s.push_str("        <DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n          ");
-    let conn: Vec<String> = cells.iter().flatten().map(|i| i.to_string()).collect();
-    s.push_str(&conn.join(" "));
-    s.push_str(
-        "\n        </DataArray>\n        <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n          ",
-    );
-    let mut off = 0;
-    let offs: Vec<String> = cells
+    let conn: Vec<u8> = cells.iter().flatten().flat_map(|&i| (i as i64).to_le_bytes()).collect();
+    data_array(&mut s, "Int64", "connectivity", 1, &conn);
+    let mut off = 0i64;
+    let offs: Vec<u8> = cells
         .iter()
-        .map(|c| {
-            off += c.len();
-            off.to_string()
+        .flat_map(|c| {
+            off += c.len() as i64;
+            off.to_le_bytes()
         })
         .collect();
-    s.push_str(&offs.join(" "));
-    s.push_str(
-        "\n        </DataArray>\n        <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n          ",
-    );
+    data_array(&mut s, "Int64", "offsets", 1, &offs);
     // VTK_VERTEX 1, VTK_LINE 3, VTK_TRIANGLE 5, VTK_QUAD 9, else VTK_POLYGON 7.
-    let types: Vec<&str> = cells
+    let types: Vec<u8> = cells
         .iter()
         .map(|c| match c.len() {
-            1 => "1",
-            2 => "3",
-            3 => "5",
-            4 => "9",
-            _ => "7",
+            1 => 1,
+            2 => 3,
+            3 => 5,
+            4 => 9,
+            _ => 7,
         })
         .collect();
-    s.push_str(&types.join(" "));
-    s.push_str("\n        </DataArray>\n      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
+    data_array(&mut s, "UInt8", "types", 1, &types);
+    s.push_str("      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n</VTKFile>\n");
     s
 }
 
