@@ -1,0 +1,35 @@
+//! `cargo tree`: the core, the lean FMU and the default C library link none of Zenoh, MCAP, Rerun
+//! (nor the bridge); the bridge's default build links MCAP only, `full` all three.
+
+use std::process::Command;
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+const HEAVY: &[&str] = &["zenoh", "mcap", "rerun", "otm-bridge"];
+
+fn tree(args: &[&str]) -> Vec<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let o = Command::new(cargo)
+        .args(["tree", "-e", "normal,build", "--prefix", "none"])
+        .args(args)
+        .current_dir(ROOT)
+        .output()
+        .expect("run cargo tree");
+    assert!(o.status.success(), "cargo tree {args:?}: {}", String::from_utf8_lossy(&o.stderr));
+    let mut names: Vec<String> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(String::from))
+        .filter(|n| HEAVY.contains(&n.as_str()))
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
+#[test]
+fn core_lean_fmu_and_default_c_library_link_none_of_the_bridge() {
+    for p in ["otm-core", "otm-fmu", "otm-ffi"] {
+        assert_eq!(tree(&["-p", p]), Vec::<String>::new(), "{p} links part of the bridge");
+    }
+    assert_eq!(tree(&["-p", "otm-bridge"]), vec!["mcap", "otm-bridge"]);
+    assert_eq!(tree(&["-p", "otm-bridge", "--features", "full"]), vec!["mcap", "otm-bridge", "rerun", "zenoh"]);
+}
