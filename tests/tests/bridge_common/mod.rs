@@ -24,6 +24,17 @@ pub fn features() -> String {
     std::env::var("OTM_BRIDGE_FEATURES").unwrap_or_else(|_| "full".into())
 }
 
+/// Whether the test build has `feature`; when OTM_BRIDGE_FEATURES leaves it out on purpose, the
+/// test says so loudly and returns (the default, `full`, has them all).
+pub fn built_with(feature: &str) -> bool {
+    let f = features();
+    let has = f == "full" || f.split(',').any(|x| x.trim() == feature || x.trim() == "full");
+    if !has {
+        eprintln!("NOT RUN: OTM_BRIDGE_FEATURES={f} leaves out `{feature}`");
+    }
+    has
+}
+
 /// `otm` built with `cargo build --release -p otm-bridge --features <features()>`, once per test binary.
 pub fn otm() -> &'static Path {
     static OTM: OnceLock<PathBuf> = OnceLock::new();
