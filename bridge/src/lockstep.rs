@@ -26,11 +26,15 @@ struct StepQuery {
 }
 
 /// Serve `otm/<run>/step` until the remote model is done. Every step's sample and fields go to
-/// `outputs` as in a plain run. Returns the samples replied.
+/// `outputs` as in a plain run (`outputs` must not hold a Zenoh output of its own: the reaction
+/// and fields are published on the lockstep session). Returns the samples replied.
 pub fn serve(cosim: &mut CoSim, o: &ZenohOptions, outputs: &mut Outputs) -> Result<Vec<Sample>, BridgeError> {
     let session = open_session(o)?;
     let key = format!("{}/step", o.prefix());
     let q = session.declare_queryable(key.clone()).wait().map_err(zerr("declaring the step queryable"))?;
+    let mut publisher = crate::zenoh_out::ZenohSink::with_session(&session, o)?;
+    let mut outputs = Tee { outputs, zenoh: &mut publisher };
+    let outputs = &mut outputs;
     eprintln!("otm: serving {key}");
     let end = cosim.scene().solver.end_time;
     let mut replied = Vec::new();
@@ -82,11 +86,32 @@ pub fn serve(cosim: &mut CoSim, o: &ZenohOptions, outputs: &mut Outputs) -> Resu
             }
         }
     };
+    let _ = crate::outputs::Sink::finish(outputs.zenoh);
     // Let the last reply leave before the session closes.
     std::thread::sleep(Duration::from_millis(100));
     q.undeclare().wait().map_err(zerr("undeclaring the step queryable"))?;
     session.close().wait().map_err(zerr("closing the session"))?;
     result.map(|_| replied)
+}
+
+/// The outputs and the lockstep session's publishers.
+struct Tee<'a> {
+    outputs: &'a mut Outputs,
+    zenoh: &'a mut crate::zenoh_out::ZenohSink,
+}
+
+impl Tee<'_> {
+    fn publish(&mut self, s: &Sample, f: Option<&Fields>) {
+        use crate::outputs::Sink;
+        self.outputs.publish(s, f);
+        if let Err(e) = self.zenoh.sample(s).and_then(|_| f.map_or(Ok(()), |f| self.zenoh.fields(f))) {
+            eprintln!("otm: publishing over Zenoh: {e}");
+        }
+    }
+
+    fn fields_due(&self, step: u64, last: bool) -> bool {
+        self.outputs.fields_due(step, last)
+    }
 }
 
 fn sample(c: &CoSim, last: bool) -> Result<Sample, BridgeError> {

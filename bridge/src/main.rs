@@ -336,8 +336,9 @@ fn run(
 fn run_lockstep(scene: Scene, cfg: &OutputConfig, json: bool) -> Result<()> {
     let Some(z) = cfg.zenoh.clone() else { bail!("--lockstep needs --zenoh RUN (or output.zenoh_key)") };
     let mut cosim = otm_core::cosim::CoSim::new(scene).context("building the co-simulation")?;
-    // The step queryable has its own session; the outputs publish as in a plain run.
-    let mut outputs = Outputs::open(cfg, cosim.scene(), cosim.model()).context("opening the outputs")?;
+    // The step queryable's session also publishes reaction and fields; the other outputs as in a plain run.
+    let others = OutputConfig { zenoh: None, ..cfg.clone() };
+    let mut outputs = Outputs::open(&others, cosim.scene(), cosim.model()).context("opening the outputs")?;
     otm_bridge::install_interrupt()?;
     let served = otm_bridge::lockstep::serve(&mut cosim, &z, &mut outputs);
     let fin = outputs.finish();

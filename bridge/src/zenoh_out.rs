@@ -46,6 +46,13 @@ pub struct ZenohSink {
 impl ZenohSink {
     pub fn open(o: &ZenohOptions) -> Result<Self, BridgeError> {
         let session = open_session(o)?;
+        let mut s = Self::with_session(&session, o)?;
+        s.session = Some(session);
+        Ok(s)
+    }
+
+    /// Publishers on a session opened elsewhere (the lockstep server's), which closes it.
+    pub fn with_session(session: &zenoh::Session, o: &ZenohOptions) -> Result<Self, BridgeError> {
         let p = o.prefix();
         let declare = |k: String| {
             session
@@ -57,7 +64,7 @@ impl ZenohSink {
         let reaction = declare(format!("{p}/reaction"))?;
         let fields = declare(format!("{p}/fields"))?;
         Ok(Self {
-            session: Some(session),
+            session: None,
             reaction: Some(reaction),
             fields: Some(fields),
             wait: Duration::from_secs_f64(o.wait_s),
@@ -114,11 +121,11 @@ impl Sink for ZenohSink {
         for p in [self.reaction.take(), self.fields.take()].into_iter().flatten() {
             p.undeclare().wait().map_err(zerr("undeclaring a publisher"))?;
         }
+        if matched {
+            // The last samples are queued: give the transmission a moment before closing.
+            std::thread::sleep(Duration::from_millis(200));
+        }
         if let Some(s) = self.session.take() {
-            if matched {
-                // The last samples are queued: give the transmission a moment before closing.
-                std::thread::sleep(Duration::from_millis(200));
-            }
             s.close().wait().map_err(zerr("closing the session"))?;
         }
         Ok(())
