@@ -5,6 +5,10 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
+# The bridge tests build `otm` with these features. Rerun (about 11 min of a cold 2-core build,
+# arrow and tokio) is left out by default to keep CI well under an hour; its test then prints
+# "NOT RUN". `OTM_BRIDGE_FEATURES=full ./test.sh` runs it too.
+export OTM_BRIDGE_FEATURES=${OTM_BRIDGE_FEATURES:-mcap,vtk,zenoh}
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (warnings denied)"
@@ -21,4 +25,5 @@ if [ $rc -ne 0 ]; then
   echo "TESTS FAILED (exit $rc; full output in target/test-output.txt)"
   exit $rc
 fi
+grep "NOT RUN" target/test-output.txt || true
 grep "test result" target/test-output.txt | awk '{p+=$4; f+=$6} END {print "== all tests: " p " passed, " f " failed"}'
