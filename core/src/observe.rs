@@ -40,13 +40,23 @@ pub fn nearest_node(model: &Model, at: Vec2) -> usize {
     (0..x0.len()).min_by(|&a, &b| (x0[a] - at).norm_squared().total_cmp(&(x0[b] - at).norm_squared())).unwrap_or(0)
 }
 
-/// Sum of the support forces on the prescribed nodes of `region`, component `c` \[N/m\].
-pub fn reaction(model: &Model, region: &Region, c: usize) -> f64 {
+/// The prescribed nodes of `region` (reference coordinates) in component `c`: the nodes whose
+/// support forces [`reaction_of`] sums. Select once, sum every step.
+pub fn reaction_nodes(model: &Model, region: &Region, c: usize) -> Vec<usize> {
     let tol = 1e-9 * crate::scene::bbox_size(&model.nodes.x0);
     (0..model.nodes.x0.len())
         .filter(|&a| model.nodes.prescribed[a][c] && region.selects(model.nodes.x0[a], model.nodes.body[a], tol))
-        .map(|a| model.nodes.reaction[a][c])
-        .sum()
+        .collect()
+}
+
+/// Sum of the support forces on `nodes`, component `c` \[N/m\].
+pub fn reaction_of(model: &Model, nodes: &[usize], c: usize) -> f64 {
+    nodes.iter().map(|&a| model.nodes.reaction[a][c]).sum()
+}
+
+/// Sum of the support forces on the prescribed nodes of `region`, component `c` \[N/m\].
+pub fn reaction(model: &Model, region: &Region, c: usize) -> f64 {
+    reaction_of(model, &reaction_nodes(model, region, c), c)
 }
 
 /// Smallest and largest current coordinate `c` over the active nodes (of `body`, default all) \[m\].
@@ -97,6 +107,7 @@ pub fn top_stress_resultant(model: &Model, region: &Region, points: &[usize]) ->
 pub struct Tracker {
     pub spec: ResultSpec,
     node: usize,
+    /// Nodes of a reaction, points of a top-stress resultant: selected once.
     points: Vec<usize>,
     value: Option<f64>,
 }
@@ -118,6 +129,7 @@ impl Tracker {
                     .filter(|&p| model.mesh.cells[p].iter().any(|&a| model.nodes.x0[a as usize].y >= y_top - tol))
                     .collect()
             }
+            ResultKind::Reaction { region, component, .. } => reaction_nodes(model, region, component.index()),
             _ => Vec::new(),
         };
         Self { spec, node, points, value: None }
@@ -130,7 +142,9 @@ impl Tracker {
                 let c = component.index();
                 model.nodes.x[self.node][c] - model.nodes.x0[self.node][c]
             }
-            ResultKind::Reaction { region, component, scale } => scale * reaction(model, region, component.index()),
+            ResultKind::Reaction { component, scale, .. } => {
+                scale * reaction_of(model, &self.points, component.index())
+            }
             ResultKind::EnergyDrift => {
                 let e = &model.energies;
                 let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs()).max(e.kinetic0);
