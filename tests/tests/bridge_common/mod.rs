@@ -13,11 +13,7 @@ pub const SETS: &[&str] = &["mesh.divisions=6", "solver.end_time=0.3"];
 /// The Python packages the tests install (rerun-sdk pinned to the Rust crate's version).
 pub const PY_PACKAGES: &[&str] = &["eclipse-zenoh", "mcap", "rerun-sdk==0.36.3", "meshio", "numpy"];
 
-/// The cargo target folder this test binary lives in (`<target>/<profile>/deps/test-xxx`).
-pub fn target_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    exe.ancestors().nth(3).expect("<target>/<profile>/deps/<exe>").to_path_buf()
-}
+pub use otm_tests::target_dir;
 
 /// The bridge features the tests build `otm` with: `OTM_BRIDGE_FEATURES` or `full`.
 pub fn features() -> String {
@@ -58,37 +54,12 @@ pub fn otm() -> &'static Path {
 pub fn python() -> &'static Path {
     static PY: OnceLock<PathBuf> = OnceLock::new();
     PY.get_or_init(|| {
-        let venv = target_dir().join("bridge-venv");
-        let py = venv.join("bin/python");
-        let ready = |py: &Path| {
-            Command::new(py)
-                .args(["-c", "import zenoh, mcap, meshio, numpy, rerun; assert rerun.__version__ == '0.36.3'"])
-                .output()
-                .is_ok_and(|o| o.status.success())
-        };
-        if !ready(&py) {
-            let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
-            assert!(
-                st.as_ref().is_ok_and(|s| s.success()),
-                "cannot create a Python venv at {} with `python3 -m venv` ({st:?}): the bridge tests need python3 with venv",
-                venv.display()
-            );
-            let o = Command::new(&py)
-                .args(["-m", "pip", "install", "--disable-pip-version-check"])
-                .args(PY_PACKAGES)
-                .output()
-                .expect("run pip");
-            assert!(
-                o.status.success(),
-                "FAILED to install {PY_PACKAGES:?} with pip into {} (is PyPI reachable?): the bridge tests need them \
-                 and do not skip.\n--- pip stdout\n{}\n--- pip stderr\n{}",
-                venv.display(),
-                String::from_utf8_lossy(&o.stdout),
-                String::from_utf8_lossy(&o.stderr)
-            );
-            assert!(ready(&py), "the Python packages are not importable after pip install");
-        }
-        py
+        otm_tests::venv(
+            "bridge-venv",
+            PY_PACKAGES,
+            "import zenoh, mcap, meshio, numpy, rerun; assert rerun.__version__ == '0.36.3'",
+            "the bridge tests",
+        )
     })
 }
 

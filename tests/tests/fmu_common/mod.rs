@@ -12,11 +12,7 @@ use std::sync::OnceLock;
 pub const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 pub const DIVISIONS: i32 = 8;
 
-/// The cargo target folder this test binary lives in (`<target>/<profile>/deps/test-xxx`).
-pub fn target_dir() -> PathBuf {
-    let exe = std::env::current_exe().expect("test binary path");
-    exe.ancestors().nth(3).expect("<target>/<profile>/deps/<exe>").to_path_buf()
-}
+pub use otm_tests::target_dir;
 
 /// Build the FMU with the one documented command (`cargo run --release -p otm-fmu --bin
 /// package-fmu`), into this test's temporary folder; once per test binary.
@@ -64,36 +60,12 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 pub fn python() -> &'static Path {
     static PY: OnceLock<PathBuf> = OnceLock::new();
     PY.get_or_init(|| {
-        let venv = target_dir().join("fmpy-venv");
-        let py = venv.join("bin/python");
-        let ready = |py: &Path| {
-            Command::new(py)
-                .args(["-c", "import fmpy, numpy; assert fmpy.__version__ == '0.3.32', fmpy.__version__"])
-                .output()
-                .is_ok_and(|o| o.status.success())
-        };
-        if !ready(&py) {
-            let st = Command::new("python3").args(["-m", "venv"]).arg(&venv).status();
-            assert!(
-                st.as_ref().is_ok_and(|s| s.success()),
-                "cannot create a Python venv at {} with `python3 -m venv` ({st:?}): the FMU tests need python3 with venv",
-                venv.display()
-            );
-            let o = Command::new(&py)
-                .args(["-m", "pip", "install", "--disable-pip-version-check", "fmpy==0.3.32", "numpy"])
-                .output()
-                .expect("run pip");
-            assert!(
-                o.status.success(),
-                "FAILED to install fmpy==0.3.32 and numpy with pip into {} (is PyPI reachable?): this test needs them \
-                 and does not skip.\n--- pip stdout\n{}\n--- pip stderr\n{}",
-                venv.display(),
-                String::from_utf8_lossy(&o.stdout),
-                String::from_utf8_lossy(&o.stderr)
-            );
-            assert!(ready(&py), "fmpy 0.3.32 is not importable after pip install");
-        }
-        py
+        otm_tests::venv(
+            "fmpy-venv",
+            &["fmpy==0.3.32", "numpy"],
+            "import fmpy, numpy; assert fmpy.__version__ == '0.3.32', fmpy.__version__",
+            "the FMU tests",
+        )
     })
 }
 
