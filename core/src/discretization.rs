@@ -58,25 +58,6 @@ pub fn polygon_centroid(x: &[Vec2], idx: &[u32]) -> Vec2 {
     c / (3.0 * a)
 }
 
-/// Characteristic length of a cell for the stable time step \[m\]: the smallest altitude of a
-/// triangle (`2A / longest edge`), and `A / longest edge` for a quadrilateral (the short side of
-/// a rectangle).
-pub fn cell_length(x: &[Vec2], idx: &[u32]) -> f64 {
-    let n = idx.len();
-    let mut longest: f64 = 0.0;
-    for i in 0..n {
-        let p = x[idx[i] as usize];
-        let q = x[idx[(i + 1) % n] as usize];
-        longest = longest.max((q - p).norm());
-    }
-    let a = polygon_area(x, idx);
-    if n == 3 {
-        2.0 * a / longest
-    } else {
-        a / longest
-    }
-}
-
 impl Mesh {
     /// A structured mesh of the quadrilateral with corners `p00, p10, p11, p01` (counter-clockwise),
     /// bilinearly mapped, `nx` by `ny` divisions. `patch` cells per side make one F-bar patch
