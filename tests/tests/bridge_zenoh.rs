@@ -67,30 +67,7 @@ fn the_python_subscriber_receives_every_reaction_in_order_and_a_replay_again() {
     assert_eq!(again, got, "the replay publishes the recorded samples unchanged");
 }
 
-/// The structure of examples/bridge/spring_mass.py (same constants, same operations).
-mod structure {
-    pub const M: f64 = 1.5e4;
-    pub const K: f64 = 5.0e6;
-    pub const M_F: f64 = 5.0e3;
-    pub const G: f64 = 9.81;
-    pub const T_R: f64 = 0.3;
-    pub fn c() -> f64 {
-        2.0 * 0.2 * (K * M).powf(0.5)
-    }
-    pub fn gravity(t: f64) -> f64 {
-        G * (t / T_R).min(1.0)
-    }
-    pub fn step(t: f64, h: f64, s: [f64; 4], r: f64) -> [f64; 4] {
-        let [us, vs, uf, vf] = s;
-        let g = gravity(t);
-        let spring = K * (us - uf) + c() * (vs - vf);
-        let a_s = (M * g - spring) / M;
-        let a_f = (M_F * g + spring - r) / M_F;
-        let vs = vs + h * a_s;
-        let vf = vf + h * a_f;
-        [us + h * vs, vs, uf + h * vf, vf]
-    }
-}
+use otm_tests::structure;
 
 #[test]
 fn the_python_remote_model_over_step_matches_the_same_coupling_in_process() {
