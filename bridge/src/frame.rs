@@ -2,60 +2,28 @@
 //! [`Fields`] every few steps.
 
 use otm_core::integrator::Model;
-use otm_core::observe;
-use otm_core::scene::{bbox_size, Region, ResultKind, Scene};
+use otm_core::scene::Scene;
 use serde::{Deserialize, Serialize};
 
-/// The footing: the scene's first `[[prescribed]]` entry on component y.
+/// The footing: the scene's first `[[prescribed]]` entry on component y, settlement or load
+/// controlled ([`otm_core::footing::Footing`]), with its values for the whole footing.
 #[derive(Debug, Clone)]
-pub struct Footing {
-    region: Region,
-    nodes: Vec<usize>,
-    /// `reaction = scale * sum of the support forces (y) on the footing nodes`.
-    scale: f64,
-}
+pub struct Footing(otm_core::footing::Footing);
 
 impl Footing {
     /// The footing of a scene and its model, or `None` when the scene has none.
     pub fn of(scene: &Scene, model: &Model) -> Option<Self> {
-        let p = scene.prescribed.first().filter(|p| p.component.index() == 1)?;
-        let region = p.region.clone();
-        let x0 = &model.nodes.x0;
-        let tol = 1e-9 * bbox_size(x0);
-        let nodes: Vec<usize> = (0..x0.len()).filter(|&a| region.contains(x0[a], tol)).collect();
-        if nodes.is_empty() {
-            return None;
-        }
-        // The scale of the scene's reaction result on this region, else -2 for a half model (the
-        // footing on the symmetry line x = x_min, fixed in x), -1 otherwise (as CoSim does).
-        let from_result = scene.result.iter().find_map(|r| match &r.kind {
-            ResultKind::Reaction { region: rr, component, scale } if *rr == region && component.index() == 1 => {
-                Some(*scale)
-            }
-            _ => None,
-        });
-        let scale = from_result.unwrap_or_else(|| {
-            let xmin = x0.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
-            let axis: Vec<usize> = (0..x0.len()).filter(|&a| (x0[a].x - xmin).abs() <= tol).collect();
-            let on_axis = axis.iter().any(|&a| region.contains(x0[a], tol));
-            if on_axis && !axis.is_empty() && axis.iter().all(|&a| model.nodes.prescribed[a][0]) {
-                -2.0
-            } else {
-                -1.0
-            }
-        });
-        Some(Self { region, nodes, scale })
+        otm_core::footing::Footing::of(scene, model).ok().map(Self)
     }
 
     /// Settlement \[m, positive down\]: the mean downward displacement of the footing nodes.
     pub fn settlement(&self, m: &Model) -> f64 {
-        let sum: f64 = self.nodes.iter().map(|&a| m.nodes.x[a].y - m.nodes.x0[a].y).sum();
-        -sum / self.nodes.len() as f64
+        self.0.settlement(m)
     }
 
     /// Reaction \[N/m, whole footing, positive when the soil pushes the footing up\].
     pub fn reaction(&self, m: &Model) -> f64 {
-        self.scale * observe::reaction(m, &self.region, 1)
+        self.0.reaction(m)
     }
 
     /// The sample of the model now.

@@ -65,6 +65,35 @@ impl PrescribedMotion {
     }
 }
 
+/// A rigid load-controlled footing: its nodes move together along `component` (one rigid degree
+/// of freedom, the other component of each node stays free, i.e. smooth), driven by the force
+/// `force * s(t)` plus the weight of the footing's own `mass`. Its equation of motion is the sum of
+/// those of its nodes: `(sum_a m_a + M) a = sum_a (f_ext - f_int)_a + F(t) + M g - alpha (...) v`.
+/// The Gershgorin bound of the stable step holds for it: the ratio of the summed row sums to the
+/// summed masses never exceeds the largest ratio of its nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RigidLoad {
+    /// Node indices.
+    pub nodes: Vec<u32>,
+    /// Component: 0 = x, 1 = y.
+    pub component: usize,
+    /// Force at full load on the modelled nodes, along `+component` \[N/m\] (negative pushes down).
+    pub force: f64,
+    /// Time law of the force.
+    pub law: TimeLaw,
+    /// Duration of the law \[s\].
+    pub duration: f64,
+    /// Mass of the footing itself on top of the soil's nodal masses \[kg/m\] (0: massless).
+    pub mass: f64,
+}
+
+impl RigidLoad {
+    /// The applied force at time `t` \[N/m\].
+    pub fn force_at(&self, t: f64) -> f64 {
+        self.force * self.law.eval(t, self.duration).0
+    }
+}
+
 /// A dead-load traction on boundary edges, lumped to the edge nodes by the edge length in the
 /// reference configuration (each end gets half).
 #[derive(Debug, Clone, PartialEq)]

@@ -7,22 +7,26 @@
 //! ([`CoSim::reset`]).
 //!
 //! # The footing
-//! The footing is the scene's first `[[prescribed]]` entry, which must act on component `y`. In
-//! co-simulation its time law is replaced by the externally driven settlement:
+//! The footing is the scene's first `[[prescribed]]` entry, which must act on component `y`
+//! ([`Footing`]); its `control` says which input drives it. In co-simulation its time law is
+//! replaced by the externally driven input:
 //!
-//! * input `footing.settlement` \[m, positive down\] is the settlement the footing reaches at the
-//!   end of the next [`CoSim::advance`]. It holds until set again. Its value at the start is the
-//!   scene law at `t = 0` (0 for every law but `constant`).
-//! * across an advance from `t0` to `t1` the settlement is interpolated linearly between its value
-//!   at `t0` and the input, and imposed on the footing nodes at the end of every substep.
-//! * the footing motion is imposed as a [`TimeLaw::Constant`] law whose amplitude is updated before
-//!   every substep. The prescribed nodal velocity and acceleration are therefore 0 (the positions,
-//!   hence strains and stresses, are exact): the kinetic energy leaves out the footing nodes and
-//!   the reaction leaves out their inertia `m_a a_a` (for the strip footing with u = 0.04 (t/4)^2
-//!   that is about 1e-5 of the reaction). A run driven by the scene's own law (the CLI) imposes
-//!   the same positions only where the substep ends coincide and the law is linear between
-//!   communication points; elsewhere the difference is the interpolation error of the input.
-//! * input `footing.load` (load control) is not supported yet: setting it is an error.
+//! * `control = "displacement"` (default): input `footing.settlement` \[m, positive down\] is the
+//!   settlement the footing reaches at the end of the next [`CoSim::advance`].
+//! * `control = "load"`: input `footing.load` \[N/m, whole footing, positive down\] is the load on
+//!   the rigid footing at the end of the next advance; the footing moves as one rigid body under it
+//!   ([`crate::boundary::RigidLoad`]). A load above the soil's capacity makes it sink without bound.
+//! * the input holds until set again; its value at the start is the scene law at `t = 0` (0 for
+//!   every law but `constant`). Setting the input of the other control is an error.
+//! * across an advance from `t0` to `t1` the input is interpolated linearly between its value at
+//!   `t0` and the new one, and imposed at the end of every substep.
+//! * a settlement is imposed as a [`TimeLaw::Constant`] law whose amplitude is updated before every
+//!   substep. The prescribed nodal velocity and acceleration are therefore 0 (the positions, hence
+//!   strains and stresses, are exact): the kinetic energy leaves out the footing nodes and the
+//!   reaction leaves out their inertia `m_a a_a` (for the strip footing with u = 0.04 (t/4)^2 that
+//!   is about 1e-5 of the reaction). A run driven by the scene's own law (the CLI) imposes the same
+//!   positions only where the substep ends coincide and the law is linear between communication
+//!   points; elsewhere the difference is the interpolation error of the input.
 //!
 //! # Substeps
 //! An advance never takes a step longer than the stable step (or `solver.dt` where the scene fixes
@@ -33,9 +37,9 @@
 //! fixed order. Two [`CoSim`]s share nothing but rayon's global thread pool.
 
 use crate::boundary::TimeLaw;
+pub use crate::footing::Footing;
 use crate::integrator::{Model, StepError};
-use crate::observe;
-use crate::scene::{bbox_size, Components, Region, ResultKind, Scene, SceneError};
+use crate::scene::{Control, Scene, SceneError};
 use std::path::Path;
 use thiserror::Error;
 
@@ -74,8 +78,11 @@ pub enum CoSimError {
     NonFinite { name: String, value: f64 },
     #[error("cannot advance to t = {target:e} s: the run is at t = {time:e} s and time does not go backwards")]
     TimeBackwards { time: f64, target: f64 },
-    #[error("{0} is not supported yet")]
-    Unsupported(String),
+    #[error(
+        "input `{name}` drives a {wanted}-controlled footing, and this scene's footing is {control}-controlled \
+         (prescribed.0.control = \"{control}\"): set {other}, or choose prescribed.0.control = \"{wanted}\""
+    )]
+    WrongControl { name: String, wanted: &'static str, control: &'static str, other: &'static str },
     #[error("field `{name}` has {needed} values; the buffer holds {got}")]
     BufferTooShort { name: String, needed: usize, got: usize },
     #[error("stopped after solver.max_steps = {0} steps")]
@@ -86,26 +93,15 @@ pub enum CoSimError {
     Failed(String),
 }
 
-/// The footing of the scene as the co-simulation drives it.
-#[derive(Debug, Clone)]
-struct Footing {
-    /// Index into `model.prescribed`.
-    motion: usize,
-    /// Region of the scene's `[[prescribed]]` entry.
-    region: Region,
-    /// Displacement component (1 = y).
-    component: usize,
-    /// `footing.reaction = scale * sum of support forces on the footing nodes`.
-    reaction_scale: f64,
-}
-
 /// A whole co-simulation state: the model and the driver's memory. Restoring it gives the same
 /// numbers to the last bit.
 #[derive(Debug, Clone)]
 pub struct CoSimState {
     model: Model,
-    settlement: f64,
-    settlement_input: f64,
+    /// The driving input (settlement \[m\] or load \[N/m\], positive down) now, and as set for the
+    /// next advance.
+    input_now: f64,
+    input_next: f64,
     substeps: u64,
     failed: Option<String>,
 }
@@ -132,42 +128,22 @@ impl CoSim {
         let Some(p) = scene.prescribed.first() else {
             return Err(CoSimError::Footing("the footing is the first [[prescribed]] entry and there is none".into()));
         };
-        if p.component.index() != 1 {
-            return Err(CoSimError::Footing("the first [[prescribed]] entry must act on component \"y\"".into()));
-        }
-        // Initial settlement: the scene law at t = 0, positive down.
-        let u0 = p.displacement * p.law.eval(0.0, p.duration).0;
+        // Initial input: the scene law at t = 0, held from then on.
+        let s0 = p.law.eval(0.0, p.duration).0;
         let mut driven = scene.clone();
-        driven.prescribed[0].law = TimeLaw::Constant;
-        driven.prescribed[0].displacement = u0;
+        let (u_start, f_start) = (p.displacement * s0, p.load * s0);
+        let d = &mut driven.prescribed[0];
+        d.law = TimeLaw::Constant;
+        d.displacement = u_start;
+        d.load = f_start;
         let model = driven.build()?;
-        // Scene::build adds one motion per fixed component, then the [[prescribed]] entries.
-        let motion: usize = scene
-            .fixed
-            .iter()
-            .map(|f| match f.components {
-                Components::X | Components::Y => 1,
-                Components::Xy => 2,
-            })
-            .sum();
-        let region = p.region.clone();
-        let tol = 1e-9 * bbox_size(&model.nodes.x0);
-        let found = model.prescribed.get(motion).is_some_and(|m| {
-            m.component == 1
-                && !m.nodes.is_empty()
-                && m.nodes.iter().all(|&a| region.contains(model.nodes.x0[a as usize], tol))
-        });
-        if !found {
-            return Err(CoSimError::Footing("cannot find the footing motion in the built model".into()));
-        }
-        let reaction_scale = footing_reaction_scale(&scene, &model, &region);
-        let state = CoSimState { model, settlement: -u0, settlement_input: -u0, substeps: 0, failed: None };
-        Ok(Self {
-            scene,
-            footing: Footing { motion, region, component: 1, reaction_scale },
-            initial: Box::new(state.clone()),
-            state,
-        })
+        let footing = Footing::of(&scene, &model).map_err(CoSimError::Footing)?;
+        let u0 = match footing.control {
+            Control::Displacement => -u_start,
+            Control::Load => footing.whole_load(f_start),
+        };
+        let state = CoSimState { model, input_now: u0, input_next: u0, substeps: 0, failed: None };
+        Ok(Self { scene, footing, initial: Box::new(state.clone()), state })
     }
 
     /// Parse a scene from TOML text with `KEY=VALUE` overrides (as `otm run --set`) and build it.
@@ -195,15 +171,14 @@ impl CoSim {
         self.state.model.time
     }
 
-    /// The factor from the sum of the support forces on the footing nodes (component y) to
-    /// `footing.reaction`: the scale of the scene's reaction result on the footing region, or
-    /// -2 for a half model (the footing touches the symmetry line x = x_min, fixed in x), -1 otherwise.
-    pub fn reaction_scale(&self) -> f64 {
-        self.footing.reaction_scale
+    /// The footing: its control, nodes and halves.
+    pub fn footing(&self) -> &Footing {
+        &self.footing
     }
 
     /// Set an input for the next [`advance`](Self::advance): `footing.settlement` \[m, positive
-    /// down\]. `footing.load` is not supported yet.
+    /// down\] for a displacement-controlled footing, `footing.load` \[N/m, whole footing,
+    /// positive down\] for a load-controlled one.
     pub fn set_input(&mut self, name: &str, value: f64) -> Result<(), CoSimError> {
         if !INPUTS.contains(&name) {
             return Err(CoSimError::UnknownInput { name: name.into() });
@@ -211,19 +186,23 @@ impl CoSim {
         if !value.is_finite() {
             return Err(CoSimError::NonFinite { name: name.into(), value });
         }
-        match name {
-            "footing.settlement" => {
-                self.state.settlement_input = value;
-                Ok(())
-            }
-            _ => Err(CoSimError::Unsupported(format!(
-                "input `{name}` (load control of the footing); this scene's footing is displacement controlled: set footing.settlement"
-            ))),
+        let wanted = if name == "footing.load" { Control::Load } else { Control::Displacement };
+        if wanted != self.footing.control {
+            let label = |c: Control| if c == Control::Load { "load" } else { "displacement" };
+            let other = if wanted == Control::Load { "footing.settlement" } else { "footing.load" };
+            return Err(CoSimError::WrongControl {
+                name: name.into(),
+                wanted: label(wanted),
+                control: label(self.footing.control),
+                other,
+            });
         }
+        self.state.input_next = value;
+        Ok(())
     }
 
-    /// Advance to `t_target` \[s\], sub-cycling the stable step, with the settlement interpolated
-    /// linearly from its value now to the input. `t_target` equal to the time now does nothing.
+    /// Advance to `t_target` \[s\], sub-cycling the stable step, with the input (settlement or
+    /// load) interpolated linearly from its value now to the one set. `t_target` equal to the time now does nothing.
     /// After a step error the state is that of the failed step: further advances are refused until
     /// [`restore_state`](Self::restore_state) or [`reset`](Self::reset).
     pub fn advance(&mut self, t_target: f64) -> Result<(), CoSimError> {
@@ -241,11 +220,11 @@ impl CoSim {
         if t_target == t0 {
             return Ok(());
         }
-        let (u0, u1) = (self.state.settlement, self.state.settlement_input);
+        let (u0, u1) = (self.state.input_now, self.state.input_next);
         let span = t_target - t0;
         let max_steps = self.scene.solver.max_steps;
         let dt_fixed = self.scene.solver.dt;
-        let sign = -1.0; // settlement positive down, the footing moves along -y
+        let f = &self.footing;
         let st = &mut self.state;
         while st.model.time < t_target {
             if st.model.step >= max_steps {
@@ -257,9 +236,18 @@ impl CoSim {
             let (dt, t_end) =
                 if n <= 1.0 { (remaining, t_target) } else { (remaining / n, st.model.time + remaining / n) };
             let u = u0 + (u1 - u0) * ((t_end - t0) / span);
-            let m = &mut st.model.prescribed[self.footing.motion];
-            m.law = TimeLaw::Constant;
-            m.amplitude = sign * u;
+            match f.control {
+                Control::Displacement => {
+                    let m = &mut st.model.prescribed[f.index];
+                    m.law = TimeLaw::Constant;
+                    m.amplitude = -u; // settlement positive down, the footing moves along -y
+                }
+                Control::Load => {
+                    let r = &mut st.model.rigid[f.index];
+                    r.law = TimeLaw::Constant;
+                    r.force = f.modelled_force(u);
+                }
+            }
             if let Err(e) = st.model.step_dt(dt) {
                 st.failed = Some(e.to_string());
                 return Err(e.into());
@@ -269,7 +257,7 @@ impl CoSim {
                 st.model.time = t_target;
             }
         }
-        st.settlement = u1;
+        st.input_now = u1;
         Ok(())
     }
 
@@ -280,14 +268,9 @@ impl CoSim {
     /// `solver.stable_dt` \[s, the stable step now\], `solver.kinetic_to_internal` \[1\].
     pub fn output(&self, name: &str) -> Result<f64, CoSimError> {
         let m = &self.state.model;
-        let c = self.footing.component;
         Ok(match name {
-            "footing.reaction" => self.footing.reaction_scale * observe::reaction(m, &self.footing.region, c),
-            "footing.displacement" => {
-                let nodes = &m.prescribed[self.footing.motion].nodes;
-                let sum: f64 = nodes.iter().map(|&a| m.nodes.x[a as usize][c] - m.nodes.x0[a as usize][c]).sum();
-                -sum / nodes.len() as f64
-            }
+            "footing.reaction" => self.footing.reaction(m),
+            "footing.displacement" => self.footing.settlement(m),
             "soil.max_plastic_strain" => m.points.hist.iter().map(|h| h.eps_p).fold(0.0, f64::max),
             "solver.substeps" => self.state.substeps as f64,
             "solver.stable_dt" => m.stable_dt(),
@@ -355,6 +338,7 @@ impl CoSim {
             ("nodes", s.nodes.x.len(), m.nodes.x.len()),
             ("material points", s.points.x.len(), m.points.x.len()),
             ("prescribed motions", s.prescribed.len(), m.prescribed.len()),
+            ("rigid footings", s.rigid.len(), m.rigid.len()),
         ] {
             if got != expected {
                 return Err(CoSimError::StateMismatch { what, got, expected });
@@ -367,28 +351,6 @@ impl CoSim {
     /// Back to the state right after construction.
     pub fn reset(&mut self) {
         self.state = (*self.initial).clone();
-    }
-}
-
-/// See [`CoSim::reaction_scale`].
-fn footing_reaction_scale(scene: &Scene, model: &Model, region: &Region) -> f64 {
-    for r in &scene.result {
-        if let ResultKind::Reaction { region: rr, component, scale } = &r.kind {
-            if rr == region && component.index() == 1 {
-                return *scale;
-            }
-        }
-    }
-    let x0 = &model.nodes.x0;
-    let tol = 1e-9 * bbox_size(x0);
-    let xmin = x0.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
-    let on_axis: Vec<usize> = (0..x0.len()).filter(|&a| (x0[a].x - xmin).abs() <= tol).collect();
-    let footing_on_axis = on_axis.iter().any(|&a| region.contains(x0[a], tol));
-    let axis_fixed_x = !on_axis.is_empty() && on_axis.iter().all(|&a| model.nodes.prescribed[a][0]);
-    if footing_on_axis && axis_fixed_x {
-        -2.0
-    } else {
-        -1.0
     }
 }
 
@@ -408,7 +370,7 @@ mod tests {
         let mut c = footing(1.0);
         assert!(matches!(c.set_input("footing.nope", 1.0), Err(CoSimError::UnknownInput { .. })));
         assert!(matches!(c.set_input("footing.settlement", f64::NAN), Err(CoSimError::NonFinite { .. })));
-        assert!(matches!(c.set_input("footing.load", 1.0), Err(CoSimError::Unsupported(_))));
+        assert!(matches!(c.set_input("footing.load", 1.0), Err(CoSimError::WrongControl { .. })));
         assert!(matches!(c.output("nope"), Err(CoSimError::UnknownOutput { .. })));
         assert!(matches!(c.field_len("nope"), Err(CoSimError::UnknownField { .. })));
         let n = c.field_len("points.position").unwrap();
@@ -418,7 +380,7 @@ mod tests {
         ));
         c.advance(1e-3).unwrap();
         assert!(matches!(c.advance(5e-4), Err(CoSimError::TimeBackwards { .. })));
-        assert_eq!(c.reaction_scale(), -2.0);
+        assert_eq!(c.footing().halves, 2.0);
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! volume, a non-finite value or an energy imbalance stops with a [`StepError`] that says where
 //! and when.
 
-use crate::boundary::{PrescribedMotion, Traction};
+use crate::boundary::{PrescribedMotion, RigidLoad, Traction};
 use crate::contact::{Contact, NodeView};
 use crate::discretization::Mesh;
 use crate::fbar::{self, Kinematics};
@@ -148,6 +148,8 @@ pub struct Nodes {
     pub body: Vec<u16>,
     /// Prescribed components.
     pub prescribed: Vec<[bool; 2]>,
+    /// Components that belong to a load-controlled rigid footing ([`RigidLoad`]).
+    pub loaded: Vec<[bool; 2]>,
 }
 
 /// LME data of one material point.
@@ -256,6 +258,8 @@ pub struct Model {
     pub mesh: Mesh,
     pub materials: Vec<MaterialModel>,
     pub prescribed: Vec<PrescribedMotion>,
+    /// Load-controlled rigid footings (see [`RigidLoad`]).
+    pub rigid: Vec<RigidLoad>,
     pub tractions: Vec<Traction>,
     pub settings: Settings,
     /// Time \[s\].
@@ -338,6 +342,7 @@ impl Model {
             du: vec![Vec2::zeros(); nn],
             body: vec![0; nn],
             prescribed: vec![[false; 2]; nn],
+            loaded: vec![[false; 2]; nn],
         };
         for (c, cell) in mesh.cells.iter().enumerate() {
             for &a in cell {
@@ -381,6 +386,7 @@ impl Model {
             mesh,
             materials,
             prescribed: Vec::new(),
+            rigid: Vec::new(),
             tractions: Vec::new(),
             settings,
             time: 0.0,
@@ -422,6 +428,31 @@ impl Model {
             self.nodes.prescribed[a as usize][p.component] = true;
         }
         self.prescribed.push(p);
+    }
+
+    /// Add a load-controlled rigid footing (marks its nodes' component as loaded). Its nodes must
+    /// not be prescribed in that component, nor belong to another rigid footing.
+    pub fn add_rigid_load(&mut self, r: RigidLoad) -> Result<(), String> {
+        for &a in &r.nodes {
+            let f = &self.nodes;
+            if f.prescribed[a as usize][r.component] || f.loaded[a as usize][r.component] {
+                return Err(format!("node {a} is already prescribed or loaded in component {}", r.component));
+            }
+        }
+        if r.nodes.is_empty() {
+            return Err("a rigid load needs at least one node".into());
+        }
+        for &a in &r.nodes {
+            self.nodes.loaded[a as usize][r.component] = true;
+        }
+        self.rigid.push(r);
+        Ok(())
+    }
+
+    /// Velocity of rigid footing `i` along its component \[m/s\].
+    pub fn rigid_velocity(&self, i: usize) -> f64 {
+        let r = &self.rigid[i];
+        self.nodes.v[r.nodes[0] as usize][r.component]
     }
 
     /// Finish the set-up: impose the prescribed motion at t = 0, lump the mass, compute the forces
@@ -471,7 +502,10 @@ impl Model {
     }
 
     fn kinetic_energy(&self) -> f64 {
-        self.nodes.mass.iter().zip(&self.nodes.v).map(|(m, v)| 0.5 * m * v.norm_squared()).sum()
+        let nodal: f64 = self.nodes.mass.iter().zip(&self.nodes.v).map(|(m, v)| 0.5 * m * v.norm_squared()).sum();
+        let footings: f64 =
+            (0..self.rigid.len()).map(|i| 0.5 * self.rigid[i].mass * self.rigid_velocity(i).powi(2)).sum();
+        nodal + footings
     }
 
     /// Recompute neighbours (where flagged, or everywhere when `all`) and the LME functions at
@@ -637,6 +671,13 @@ impl Model {
         for t in &self.tractions {
             t.add_forces(&self.nodes.x0, self.time, &mut self.nodes.f_ext);
         }
+        // The load of a rigid footing, shared equally by its nodes (they move as one).
+        for r in &self.rigid {
+            let share = r.force_at(self.time) / r.nodes.len() as f64;
+            for &a in &r.nodes {
+                self.nodes.f_ext[a as usize][r.component] += share;
+            }
+        }
         if self.settings.stabilization > 0.0 {
             self.stabilization_forces();
         }
@@ -689,6 +730,23 @@ impl Model {
                 n.a[a as usize][p.component] = acc;
             }
         }
+        // Rigid footings: one equation of motion for the whole group.
+        let g = self.settings.gravity;
+        for r in &self.rigid {
+            let c = r.component;
+            let a0 = r.nodes[0] as usize;
+            let v = v_pred.map_or(n.v[a0][c], |vp| vp[a0][c]);
+            let (mut f, mut m) = (r.mass * g[c], r.mass);
+            for &a in &r.nodes {
+                let a = a as usize;
+                f += n.f_ext[a][c] - n.f_int[a][c];
+                m += n.mass[a];
+            }
+            let acc = if m > 0.0 { f / m - v * alpha } else { 0.0 };
+            for &a in &r.nodes {
+                n.a[a as usize][c] = acc;
+            }
+        }
     }
 
     fn update_reaction(&mut self) {
@@ -697,6 +755,15 @@ impl Model {
             let pr = n.prescribed[a];
             let r = n.a[a] * n.mass[a] + n.f_int[a] - n.f_ext[a];
             n.reaction[a] = Vec2::new(if pr[0] { r.x } else { 0.0 }, if pr[1] { r.y } else { 0.0 });
+        }
+        // A rigid footing's nodes: the force the footing puts on them, their `m a + f_int` less
+        // the soil's own external forces (the footing's load share is not the soil's).
+        for r in &self.rigid {
+            let (c, share) = (r.component, r.force_at(self.time) / r.nodes.len() as f64);
+            for &a in &r.nodes {
+                let a = a as usize;
+                n.reaction[a][c] = n.a[a][c] * n.mass[a] + n.f_int[a][c] - (n.f_ext[a][c] - share);
+            }
         }
     }
 
@@ -907,6 +974,23 @@ impl Model {
         self.m_prev.copy_from_slice(&self.nodes.mass);
         self.assemble();
         let mut v_pred = std::mem::take(&mut self.v_pred);
+        // A rigid footing rescales as one body: by its total mass (before the loop below
+        // changes its nodes one by one).
+        let rigid_v: Vec<f64> = self
+            .rigid
+            .iter()
+            .map(|r| {
+                let (m0, m1) = r.nodes.iter().fold((r.mass, r.mass), |(m0, m1), &a| {
+                    (m0 + self.m_prev[a as usize], m1 + self.nodes.mass[a as usize])
+                });
+                let v = v_pred[r.nodes[0] as usize][r.component];
+                if m1 > 0.0 {
+                    v * (m0 / m1).sqrt()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         // The lumped mass changes as the points move. Rescaling the velocity by sqrt(m_old/m_new)
         // keeps the kinetic energy through the redistribution, so the energy balance is that of
         // the forces alone (m dv/dt = f - dm/dt v / 2 is the energy-consistent form).
@@ -920,6 +1004,11 @@ impl Model {
                 if !self.nodes.prescribed[a][c] {
                     v_pred[a][c] *= r;
                 }
+            }
+        }
+        for (r, &v) in self.rigid.iter().zip(&rigid_v) {
+            for &a in &r.nodes {
+                v_pred[a as usize][r.component] = v;
             }
         }
         self.accelerations(Some(&v_pred));
@@ -944,11 +1033,22 @@ impl Model {
         for a in 0..n.x.len() {
             let d = n.du[a];
             w_int += 0.5 * (n.f_int[a] + self.f_int_prev[a]).dot(&d);
-            w_ext += 0.5 * (n.f_ext[a] + self.f_ext_prev[a] + n.reaction[a] + self.reaction_prev[a]).dot(&d);
+            // Support forces work on prescribed components only (a rigid footing's reaction is
+            // internal to the footing-soil system; its load is in f_ext).
+            let pr = Vec2::new(n.prescribed[a][0] as u8 as f64, n.prescribed[a][1] as u8 as f64);
+            let support = (n.reaction[a] + self.reaction_prev[a]).component_mul(&pr);
+            w_ext += 0.5 * (n.f_ext[a] + self.f_ext_prev[a] + support).dot(&d);
             if alpha > 0.0 {
-                let free = Vec2::new(!n.prescribed[a][0] as u8 as f64, !n.prescribed[a][1] as u8 as f64);
+                let free = Vec2::new(1.0, 1.0) - pr;
                 w_damp += alpha * n.mass[a] * v_pred[a].component_mul(&free).dot(&d);
             }
+        }
+        // The footings' own mass: its weight works, damping takes its share.
+        for r in &self.rigid {
+            let a0 = r.nodes[0] as usize;
+            let d = n.du[a0][r.component];
+            w_ext += r.mass * self.settings.gravity[r.component] * d;
+            w_damp += alpha * r.mass * v_pred[a0][r.component] * d;
         }
         self.v_pred = v_pred;
         self.energies.internal += w_int;

@@ -11,7 +11,8 @@
 //! | [`discretization`] | nodes and material points from a background mesh, mesh generators | section 2 |
 //! | [`material`] | the constitutive models behind one trait | section 2.3, Algorithm 3 |
 //! | [`fbar`] | F-bar patches and the projected deformation gradient | eq. 9-13 |
-//! | [`boundary`] | prescribed motion, tractions, gravity | eq. 15 |
+//! | [`boundary`] | prescribed motion, load-controlled rigid footings, tractions, gravity | eq. 15 |
+//! | [`footing`] | the footing of a scene: control, settlement, whole-footing reaction | section 4 |
 //! | [`contact`] | node-based master-slave contact, Coulomb friction, rigid walls | eq. 17-26 |
 //! | [`integrator`] | explicit Newmark central difference, stable step, the OTM step | eq. 16, Algorithm 2 |
 //! | [`observe`] | energies, reactions, quantities of interest | |
@@ -27,6 +28,7 @@ pub mod cosim;
 pub mod discretization;
 pub mod error;
 pub mod fbar;
+pub mod footing;
 pub mod integrator;
 pub mod lme;
 pub mod material;

@@ -40,12 +40,13 @@ pub fn nearest_node(model: &Model, at: Vec2) -> usize {
     (0..x0.len()).min_by(|&a, &b| (x0[a] - at).norm_squared().total_cmp(&(x0[b] - at).norm_squared())).unwrap_or(0)
 }
 
-/// The prescribed nodes of `region` (reference coordinates) in component `c`: the nodes whose
-/// support forces [`reaction_of`] sums. Select once, sum every step.
+/// The prescribed (or load-controlled footing) nodes of `region` (reference coordinates) in
+/// component `c`: the nodes whose support forces [`reaction_of`] sums. Select once, sum every step.
 pub fn reaction_nodes(model: &Model, region: &Region, c: usize) -> Vec<usize> {
     let tol = 1e-9 * crate::scene::bbox_size(&model.nodes.x0);
-    (0..model.nodes.x0.len())
-        .filter(|&a| model.nodes.prescribed[a][c] && region.selects(model.nodes.x0[a], model.nodes.body[a], tol))
+    let n = &model.nodes;
+    (0..n.x0.len())
+        .filter(|&a| (n.prescribed[a][c] || n.loaded[a][c]) && region.selects(n.x0[a], n.body[a], tol))
         .collect()
 }
 

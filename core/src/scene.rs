@@ -35,7 +35,7 @@
 //! reference = 6.9e-3
 //! ```
 
-use crate::boundary::{PrescribedMotion, TimeLaw, Traction};
+use crate::boundary::{PrescribedMotion, RigidLoad, TimeLaw, Traction};
 use crate::contact::{Contact, ContactPair, Master, Wall};
 use crate::discretization::{CellKind, Mesh};
 use crate::integrator::{Model, Settings, StepError};
@@ -529,14 +529,38 @@ pub struct FixedSpec {
     pub components: Components,
 }
 
-/// A prescribed displacement `u(t) = displacement * law(t / duration)`.
+/// What drives a `[[prescribed]]` entry (the footing when it is the first one).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum Control {
+    /// The nodes follow `u(t) = displacement * law(t / duration)` (a settlement-controlled footing).
+    #[default]
+    Displacement,
+    /// The nodes move as one rigid footing along `component`, pushed by the force
+    /// `load * law(t / duration)` plus the weight of its own `mass` (a load-controlled footing).
+    Load,
+}
+
+/// A prescribed displacement `u(t) = displacement * law(t / duration)` of the nodes in `region`,
+/// or with `control = "load"` a rigid footing on them pushed by `load * law(t / duration)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PrescribedSpec {
     pub region: Region,
     pub component: Component,
-    /// Final displacement \[m\].
+    /// Default `"displacement"`.
+    #[serde(default)]
+    pub control: Control,
+    /// Final displacement \[m\] (displacement control; must be 0 or absent under load control).
+    #[serde(default)]
     pub displacement: f64,
+    /// Final force on the modelled nodes along the component \[N/m\] (load control; negative
+    /// pushes down; a half model carries half the footing's load). Default 0.
+    #[serde(default)]
+    pub load: f64,
+    /// Mass of the rigid footing itself \[kg/m\] (load control). Default 0.
+    #[serde(default)]
+    pub mass: f64,
     pub law: TimeLaw,
     /// \[s\]
     pub duration: f64,
@@ -922,6 +946,29 @@ impl Scene {
             if !p.displacement.is_finite() {
                 return Err(invalid(&format!("prescribed.{i}.displacement"), p.displacement, "must be finite"));
             }
+            if !p.load.is_finite() {
+                return Err(invalid(&format!("prescribed.{i}.load"), p.load, "must be finite"));
+            }
+            if !(p.mass.is_finite() && p.mass >= 0.0) {
+                return Err(invalid(&format!("prescribed.{i}.mass"), p.mass, "must be finite and >= 0"));
+            }
+            match p.control {
+                Control::Displacement if p.load != 0.0 || p.mass != 0.0 => {
+                    return Err(invalid(
+                        &format!("prescribed.{i}.load"),
+                        format!("load = {}, mass = {}", p.load, p.mass),
+                        "load and mass need control = \"load\"",
+                    ));
+                }
+                Control::Load if p.displacement != 0.0 => {
+                    return Err(invalid(
+                        &format!("prescribed.{i}.displacement"),
+                        p.displacement,
+                        "must be 0 (or absent) when control = \"load\": the load drives the footing",
+                    ));
+                }
+                _ => {}
+            }
         }
         for (i, t) in self.traction.iter().enumerate() {
             pos(&format!("traction.{i}.duration"), t.duration)?;
@@ -1065,13 +1112,25 @@ impl Scene {
                     reason: "selects no node".into(),
                 });
             }
-            model.add_prescribed(PrescribedMotion {
-                nodes,
-                component: p.component.index(),
-                amplitude: p.displacement,
-                law: p.law,
-                duration: p.duration,
-            });
+            match p.control {
+                Control::Displacement => model.add_prescribed(PrescribedMotion {
+                    nodes,
+                    component: p.component.index(),
+                    amplitude: p.displacement,
+                    law: p.law,
+                    duration: p.duration,
+                }),
+                Control::Load => model
+                    .add_rigid_load(RigidLoad {
+                        nodes,
+                        component: p.component.index(),
+                        force: p.load,
+                        law: p.law,
+                        duration: p.duration,
+                        mass: p.mass,
+                    })
+                    .map_err(|reason| SceneError::Key { key: format!("prescribed.{i}.region"), reason })?,
+            }
         }
         for (i, t) in self.traction.iter().enumerate() {
             let edges: Vec<[u32; 2]> = boundary

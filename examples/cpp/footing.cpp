@@ -97,7 +97,7 @@ int main(int argc, char **argv) {
         otm::Run run(argv[1], overrides);
         try {
             run.set("footing.load", 1.0);
-            std::fprintf(stderr, "load control was accepted\n");
+            std::fprintf(stderr, "footing.load was accepted by a displacement-controlled footing\n");
             return 1;
         } catch (const otm::Error &e) {
             if (e.status() != OTM_ERR_UNSUPPORTED) throw;

@@ -27,7 +27,8 @@ typedef enum {
   // The solver stopped (instability, inverted volume, step limit, or an earlier failure):
   // restore a saved state or reset.
   OTM_ERR_STEP = 8,
-  // The request is valid but not supported yet (load control of the footing).
+  // The request is valid but this scene does not support it (the input of the other footing
+  // control: `footing.load` for a displacement-controlled footing or the reverse).
   OTM_ERR_UNSUPPORTED = 9,
   // The saved state belongs to a different model.
   OTM_ERR_STATE_MISMATCH = 10,
@@ -103,8 +104,11 @@ void otm_free(OtmHandle *h);
 
 // Set the input `name` (UTF-8, NUL-terminated) to `value` for the next `otm_advance`:
 // "footing.settlement" [m, positive down], the settlement the footing reaches at the end of the
-// next advance (interpolated linearly across it). It holds until set again. "footing.load"
-// [N/m] (load control) returns `OTM_ERR_UNSUPPORTED` for now. NaN or infinite values return
+// next advance (interpolated linearly across it), when the scene's footing is displacement
+// controlled (`prescribed.0.control = "displacement"`, the default); "footing.load" [N/m, whole
+// footing, positive down], the load on the rigid footing at the end of the next advance, when it
+// is load controlled (`prescribed.0.control = "load"`). It holds until set again. The input of
+// the other control returns `OTM_ERR_UNSUPPORTED`, NaN or infinite values
 // `OTM_ERR_INVALID_VALUE`, unknown names `OTM_ERR_UNKNOWN_NAME`.
 //
 // # Safety

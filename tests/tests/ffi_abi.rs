@@ -145,8 +145,8 @@ fn bad_use_gets_a_status_and_a_message() {
             fails(otm_set_input(h, name.as_ptr(), bad), OTM_ERR_INVALID_VALUE, "finite");
             fails(otm_advance(h, bad), OTM_ERR_INVALID_VALUE, "finite");
         }
-        // Load control is not there yet.
-        fails(otm_set_input(h, c("footing.load").as_ptr(), 1e4), OTM_ERR_UNSUPPORTED, "not supported");
+        // The input of the other control: this footing is displacement controlled.
+        fails(otm_set_input(h, c("footing.load").as_ptr(), 1e4), OTM_ERR_UNSUPPORTED, "displacement-controlled");
         // Buffers.
         assert_eq!(otm_field_len(h, c("points.position").as_ptr(), &mut n), OTM_OK);
         assert_eq!(n, 320);
@@ -289,4 +289,26 @@ fn the_abi_gives_the_numbers_of_the_rust_api() {
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&via_c), bits(&via_rust));
     assert!(via_rust.windows(2).all(|w| w[1] > w[0]), "the reaction grows with the settlement: {via_rust:?}");
+}
+
+#[test]
+fn a_load_controlled_footing_is_driven_by_footing_load() {
+    let h = create(&format!("{OVERRIDES}\nprescribed.0.control=\"load\"\nprescribed.0.displacement=0"));
+    fails(unsafe { otm_set_input(h, c("footing.settlement").as_ptr(), 0.01) }, OtmStatus::OTM_ERR_UNSUPPORTED, "load");
+    let load = 30e3; // N/m on the whole footing, about 30% of its capacity
+    let mut out = Vec::new();
+    for k in 1..=20 {
+        let t = 0.05 * f64::from(k);
+        assert_eq!(
+            unsafe { otm_set_input(h, c("footing.load").as_ptr(), load * (t / 0.5).min(1.0)) },
+            OtmStatus::OTM_OK
+        );
+        assert_eq!(unsafe { otm_advance(h, t) }, OtmStatus::OTM_OK, "{}", last_error());
+        out.push((output(h, "footing.displacement"), output(h, "footing.reaction")));
+    }
+    unsafe { otm_free(h) };
+    let (u, r) = *out.last().unwrap();
+    println!("load control through the C ABI: 30 kN/m -> settlement {:.3} mm, reaction {r:.1} N/m", 1e3 * u);
+    assert!(u > 0.0, "the load pushes the footing down: {u}");
+    assert!((r / load - 1.0).abs() < 1e-9, "the massless footing passes its load on: {r}");
 }

@@ -1,0 +1,100 @@
+//! The footing of a scene: what the co-simulation drives and what the bridge publishes.
+//!
+//! The footing is the scene's first `[[prescribed]]` entry, which must act on component `y`. Its
+//! `control` (see [`Control`]) says what drives it:
+//!
+//! * `"displacement"` (default): its nodes follow the prescribed settlement; the reaction is the
+//!   sum of the support forces `m a + f_int - f_ext` on its nodes.
+//! * `"load"`: its nodes move as one rigid, smooth footing (the y component is one degree of
+//!   freedom, x stays free) pushed by the load ([`crate::boundary::RigidLoad`]); the reaction is
+//!   the force the footing puts on its nodes, which equals the load once the motion is quasi-static.
+//!
+//! Values are for the whole footing per unit length: a half model (the footing touches the
+//! symmetry line `x = x_min` and that line is fixed in x) carries one half, and the values are
+//! doubled ([`Footing::halves`]).
+
+use crate::integrator::Model;
+use crate::scene::{bbox_size, Components, Control, Region, Scene};
+
+/// The footing of a scene and its model.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Footing {
+    /// What drives it.
+    pub control: Control,
+    /// Index into `model.prescribed` (displacement control) or `model.rigid` (load control).
+    pub index: usize,
+    /// Region of the scene's `[[prescribed]]` entry (reference coordinates).
+    pub region: Region,
+    /// Footing nodes.
+    pub nodes: Vec<usize>,
+    /// Footing halves per modelled footing: 2 for a half model, else 1.
+    pub halves: f64,
+}
+
+impl Footing {
+    /// Find the footing of `scene` in its built `model`.
+    pub fn of(scene: &Scene, model: &Model) -> Result<Self, String> {
+        let Some(p) = scene.prescribed.first() else {
+            return Err("the footing is the first [[prescribed]] entry and there is none".into());
+        };
+        if p.component.index() != 1 {
+            return Err("the first [[prescribed]] entry must act on component \"y\"".into());
+        }
+        let region = p.region.clone();
+        let x0 = &model.nodes.x0;
+        let tol = 1e-9 * bbox_size(x0);
+        let in_region =
+            |nodes: &[u32]| !nodes.is_empty() && nodes.iter().all(|&a| region.contains(x0[a as usize], tol));
+        // Scene::build adds one motion per fixed component, then the displacement-controlled
+        // [[prescribed]] entries; the load-controlled ones become rigid footings in order.
+        let (index, nodes) = match p.control {
+            Control::Displacement => {
+                let index: usize = scene
+                    .fixed
+                    .iter()
+                    .map(|f| match f.components {
+                        Components::X | Components::Y => 1,
+                        Components::Xy => 2,
+                    })
+                    .sum();
+                let m = model.prescribed.get(index).filter(|m| m.component == 1 && in_region(&m.nodes));
+                (index, m.map(|m| &m.nodes))
+            }
+            Control::Load => {
+                (0, model.rigid.first().filter(|r| r.component == 1 && in_region(&r.nodes)).map(|r| &r.nodes))
+            }
+        };
+        let Some(nodes) = nodes else {
+            return Err("cannot find the footing's nodes in the built model".into());
+        };
+        let nodes: Vec<usize> = nodes.iter().map(|&a| a as usize).collect();
+        let xmin = x0.iter().map(|p| p.x).fold(f64::INFINITY, f64::min);
+        let axis: Vec<usize> = (0..x0.len()).filter(|&a| (x0[a].x - xmin).abs() <= tol).collect();
+        let on_axis = nodes.iter().any(|&a| (x0[a].x - xmin).abs() <= tol);
+        let axis_fixed = !axis.is_empty() && axis.iter().all(|&a| model.nodes.prescribed[a][0]);
+        let halves = if on_axis && axis_fixed { 2.0 } else { 1.0 };
+        Ok(Self { control: p.control, index, region, nodes, halves })
+    }
+
+    /// Settlement \[m, positive down\]: the mean downward displacement of the footing nodes.
+    pub fn settlement(&self, m: &Model) -> f64 {
+        let sum: f64 = self.nodes.iter().map(|&a| m.nodes.x[a].y - m.nodes.x0[a].y).sum();
+        -sum / self.nodes.len() as f64
+    }
+
+    /// Reaction \[N/m, whole footing, positive when the soil pushes the footing up\].
+    pub fn reaction(&self, m: &Model) -> f64 {
+        -self.halves * self.nodes.iter().map(|&a| m.nodes.reaction[a].y).sum::<f64>()
+    }
+
+    /// The force on the modelled nodes along +y \[N/m\] for a load on the whole footing \[N/m,
+    /// positive down\].
+    pub fn modelled_force(&self, load_down: f64) -> f64 {
+        -load_down / self.halves
+    }
+
+    /// The load on the whole footing \[N/m, positive down\] for a force on the modelled nodes.
+    pub fn whole_load(&self, force_y: f64) -> f64 {
+        -force_y * self.halves
+    }
+}
