@@ -245,10 +245,15 @@ impl Contact {
                     for &[ea, eb] in edges {
                         let (xa, xb) = (nodes.x[ea as usize], nodes.x[eb as usize]);
                         let Some((s, len)) = project(x, xa, xb) else { continue };
-                        // Strictly within the segment: a slave beyond its end is in front of the
+                        // Within the segment: a slave beyond its end is in front of the
                         // neighbouring segment or outside a corner (soil heaving beside a footing
                         // slides past the footing's corner and must not be pulled back under it).
-                        if !(0.0..=1.0).contains(&s) {
+                        // The round-off tolerance matters for a slave on the line of a master's side
+                        // (both on a symmetry line): behind a slightly tilted bottom segment its
+                        // projection falls 1e-12 before the segment's start, and without the
+                        // tolerance it goes undetected while its penetration accumulates, until a
+                        // round-off flip corrects all of it in one step and kicks it out.
+                        if !(-S_TOL..=1.0 + S_TOL).contains(&s) {
                             continue;
                         }
                         let tang = (xb - xa) / len;

@@ -205,3 +205,35 @@ fn contact_keys_are_checked() {
     let e = Scene::from_toml(&BLOCK_ON_FLOOR.replace("to = [2.0, 0.0]", "to = [-1.0, 0.0]")).unwrap_err().to_string();
     assert!(e.contains("wall.0"), "{e}");
 }
+
+/// The footing body on the soil (footing_dp_body, coarse): the soil node on the symmetry line lies
+/// on the line of the footing's side; behind the footing's slightly tilted bottom segment its
+/// projection falls 1e-12 before the segment's start. Before the round-off tolerance on the
+/// segment parameter it went undetected, its penetration accumulated, and the one-step correction
+/// kicked it out: the run stopped with an energy error at step 42. Now it runs, every slave stays
+/// out of the footing, and the energy balance (contact work included) holds.
+#[test]
+fn a_slave_on_the_symmetry_line_stays_in_contact_with_the_footing_body() {
+    let s = scene("footing_dp_body", &[("mesh.divisions", "16".into()), ("solver.end_time", "1.0".into())]);
+    let mut sim = Simulation::new(s).unwrap();
+    let mut worst: f64 = 0.0;
+    let mut worst_imbalance: f64 = 0.0;
+    let summary = sim
+        .run(|m| {
+            worst = worst.max(residual_penetration(m));
+            let e = &m.energies;
+            let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs());
+            if scale > 0.0 {
+                worst_imbalance = worst_imbalance.max(e.imbalance().abs() / scale);
+            }
+        })
+        .unwrap_or_else(|e| panic!("footing_dp_body stopped: {e}"));
+    let p = value(&summary, "footing_pressure_peak");
+    println!(
+        "footing body, 16 divisions, 1 s: peak pressure {p:.0} Pa, residual penetration {worst:.2e} m, energy imbalance <= {:.2e}",
+        worst_imbalance
+    );
+    assert!(p > 0.0);
+    assert!(worst < 1e-9 * 0.5, "a soil node is left inside the footing by {worst:e} m");
+    assert!(worst_imbalance < 0.05, "energy imbalance {worst_imbalance:e} of the largest energy");
+}

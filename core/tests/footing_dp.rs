@@ -1,5 +1,6 @@
-//! Drucker-Prager strip footing (section 4.2, rigid smooth footing), coarse version of the
-//! benchmark: the trends of Fig. 19. The bearing pressure rises with the dilatancy angle
+//! Drucker-Prager strip footing (section 4.2), coarse version of the benchmark: the trends of
+//! Fig. 19, with the rigid smooth footing (`footing_dp`) and with the footing as a body of its own
+//! in frictionless contact (`footing_dp_body`, dilatancy only). The bearing pressure rises with the dilatancy angle
 //! (psi = 0, 10, 20 deg at phi = 20 deg) and falls with the friction angle and the cohesion; each
 //! case lies within 15% of its Prandtl-Reissner value c N_c at this resolution (associated:
 //! +7.5% at 64 divisions, see the note).
@@ -8,7 +9,11 @@ use otm_core::run::Simulation;
 use otm_core::scene::Scene;
 
 fn peak(sets: &[(&str, &str)]) -> f64 {
-    let path = format!("{}/../examples/scenes/footing_dp.toml", env!("CARGO_MANIFEST_DIR"));
+    peak_of("footing_dp", sets)
+}
+
+fn peak_of(name: &str, sets: &[(&str, &str)]) -> f64 {
+    let path = format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let mut all: Vec<(String, String)> = vec![("mesh.divisions".into(), "32".into())];
     all.extend(sets.iter().map(|(k, v)| (k.to_string(), v.to_string())));
     let scene = Scene::from_file_with(std::path::Path::new(&path), &all).unwrap();
@@ -36,4 +41,20 @@ fn fig19_trends() {
     for (p, r) in [(p20, c_nc(1e4, 20.0)), (p0, c_nc(1e4, 20.0)), (phi10, c_nc(1e4, 10.0)), (c1, c_nc(1e3, 20.0))] {
         assert!((p / r - 1.0).abs() < 0.15, "{p} against c N_c = {r}");
     }
+}
+
+/// The footing body in contact (section 4.2 as the paper models it): runs to the end for the three
+/// dilatancy angles, and the pressure rises with dilatancy. At 32 divisions it lies below the rigid
+/// footing (the soil node at the footing's corner slides out from under it and the contact width
+/// drops by up to one spacing; -14% at 32, +11% at 64 divisions, see the note).
+#[test]
+fn fig19_dilatancy_trend_with_the_footing_body() {
+    let p: Vec<f64> = ["20.0", "10.0", "0.0"]
+        .iter()
+        .map(|d| peak_of("footing_dp_body", &[("material.dilatancy_angle", d)]))
+        .collect();
+    println!("footing_dp_body divisions 32: peak pressure psi 20/10/0 = {:.0}/{:.0}/{:.0} Pa", p[0], p[1], p[2]);
+    assert!(p[2] < p[1] && p[1] < p[0], "pressure rises with dilatancy: {p:?}");
+    let r = c_nc(1e4, 20.0);
+    assert!((p[0] / r - 1.0).abs() < 0.25, "{} against c N_c = {r}", p[0]);
 }

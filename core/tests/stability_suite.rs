@@ -146,10 +146,7 @@ fn stiff_footing_body_sets_the_step_and_says_so() {
         assert!(dt < dt_soil);
         let r = sim.run(|_| {});
         report(&format!("footing {ratio} x stiffer, 0.05 s"), &r);
-        match r {
-            Ok(s) => finite(&s),
-            Err(e) => assert!(e.to_string().contains("step "), "{e}"),
-        }
+        finite(&r.unwrap());
     }
 }
 
