@@ -137,3 +137,38 @@ fn a_scene_driven_load_reports_the_reaction_of_the_loaded_nodes() {
     let e = Scene::from_file_with(std::path::Path::new(&scene_path()), &bad).and_then(|s| s.build().map(|_| ()));
     assert!(e.unwrap_err().to_string().contains("prescribed.0.load"));
 }
+
+#[test]
+fn a_heavy_footing_comes_to_rest_on_its_weight() {
+    // The footing's own mass under gravity (no load): at rest it presses on the soil with its
+    // weight; the energy balance includes the work of that weight and the damping of its mass.
+    let sets: Vec<(String, String)> = [
+        ("mesh.divisions", "10"),
+        ("prescribed.0.control", "\"load\""),
+        ("prescribed.0.displacement", "0"),
+        ("prescribed.0.mass", "1000"),
+        ("solver.gravity", "[0.0, -9.81]"),
+        ("solver.damping", "20"),
+        ("solver.end_time", "1.5"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    let scene = Scene::from_file_with(std::path::Path::new(&scene_path()), &sets).unwrap();
+    let mut sim = Simulation::new(scene).unwrap();
+    let mut worst: f64 = 0.0;
+    let s = sim
+        .run(|m| {
+            let e = &m.energies;
+            let scale = e.kinetic.max(e.internal.abs()).max(e.external.abs());
+            if m.step > 20 && scale > 0.0 {
+                worst = worst.max(e.imbalance().abs() / scale);
+            }
+        })
+        .unwrap();
+    let r = s.results.iter().find(|r| r.name == "footing_load").unwrap().value;
+    let weight = 2.0 * 1000.0 * 9.81; // both halves
+    println!("heavy footing at rest: reaction {r:.1} N/m, weight {weight:.1} N/m, energy imbalance <= {worst:.2e}");
+    assert!((r / weight - 1.0).abs() < 0.01, "reaction {r} against the weight {weight}");
+    assert!(worst < 0.01, "energy imbalance {worst:e}");
+}
