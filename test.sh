@@ -5,14 +5,18 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=${CARGO_TERM_COLOR:-never}
-# The bridge tests build `otm` with these features. Rerun (about 11 min of a cold 2-core build,
-# arrow and tokio) is left out by default to keep CI well under an hour; its test then prints
-# "NOT RUN". `OTM_BRIDGE_FEATURES=full ./test.sh` runs it too.
-export OTM_BRIDGE_FEATURES=${OTM_BRIDGE_FEATURES:-mcap,vtk,zenoh}
+# The bridge tests build `otm` with every output (zenoh, mcap, rerun, vtk: the default build; a
+# cold 2-core build of Rerun takes about 11 min, of Zenoh 3.5). OTM_BRIDGE_FEATURES=mcap,vtk (say)
+# builds fewer, and then the tests of the outputs left out FAIL: none passes without running.
+export OTM_BRIDGE_FEATURES=${OTM_BRIDGE_FEATURES:-full}
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy (warnings denied)"
 cargo clippy --workspace --all-targets --release -- -D warnings
+# The code behind features that the workspace build leaves off: the FMU and the C library with the
+# bridge, and the lean `otm`.
+cargo clippy -p otm-fmu -p otm-ffi --features otm-fmu/bridge,otm-ffi/bridge --all-targets --release -- -D warnings
+cargo clippy -p otm-bridge --no-default-features --all-targets --release -- -D warnings
 echo "== cargo test (release)"
 mkdir -p target
 set +e
@@ -25,5 +29,4 @@ if [ $rc -ne 0 ]; then
   echo "TESTS FAILED (exit $rc; full output in target/test-output.txt)"
   exit $rc
 fi
-grep "NOT RUN" target/test-output.txt || true
 grep "test result" target/test-output.txt | awk '{p+=$4; f+=$6} END {print "== all tests: " p " passed, " f " failed"}'

@@ -2,8 +2,8 @@
 //!
 //! A run opens only the outputs that its scene's `[output]` table or the command line names
 //! ([`OutputConfig`]); a run that names none opens no Zenoh session and writes no file. Each output
-//! is a cargo feature (`mcap` and `vtk` on by default, `zenoh` and `rerun` in `full`); a build
-//! without one refuses that output with [`BridgeError::Unsupported`]. [`Outputs`] finishes every
+//! is a cargo feature (all four on by default; `--no-default-features` builds a lean `otm`); a
+//! build without one refuses that output with [`BridgeError::Unsupported`]. [`Outputs`] finishes every
 //! file and closes every session when it is finished or dropped.
 //!
 //! # Encodings
@@ -18,6 +18,7 @@
 //! * lockstep (`otm/<run>/step` queryable, [`lockstep`]): the query payload is JSON `{"time": s,
 //!   "settlement": m}`; the reply is the [`Sample`] once the soil has reached that time.
 
+pub mod cosim_out;
 pub mod frame;
 pub mod outputs;
 pub mod vtk;
@@ -33,6 +34,7 @@ pub mod rerun_out;
 #[cfg(feature = "zenoh")]
 pub mod zenoh_out;
 
+pub use cosim_out::CoSimOutputs;
 pub use frame::{Fields, Footing, Sample};
 pub use outputs::{OutputConfig, Outputs, ZenohOptions};
 

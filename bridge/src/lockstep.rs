@@ -90,7 +90,7 @@ pub fn serve(cosim: &mut CoSim, o: &ZenohOptions, outputs: &mut Outputs) -> Resu
     // Let the last reply leave before the session closes.
     std::thread::sleep(Duration::from_millis(100));
     q.undeclare().wait().map_err(zerr("undeclaring the step queryable"))?;
-    session.close().wait().map_err(zerr("closing the session"))?;
+    session.close()?;
     result.map(|_| replied)
 }
 

@@ -293,9 +293,8 @@ fn run(
     let end = scene.solver.end_time;
     let mut sim = Simulation::new(scene).context("building the model")?;
     let mut outputs = Outputs::open(&cfg, &sim.scene, &sim.model).context("opening the outputs")?;
-    if !outputs.is_empty() {
-        otm_bridge::install_interrupt()?;
-    }
+    // Ctrl-C stops after the step, finishes the outputs and writes the history (exit status 130).
+    otm_bridge::install_interrupt()?;
     let pb = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
     pb.set_style(
         ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% t={msg} (eta {eta})")
@@ -304,9 +303,11 @@ fn run(
     outputs.observe(&sim.model, false);
     let mut last_pos = 0;
     let csv_path = out.join("history.csv");
-    let res = {
-        let outputs = &mut outputs;
-        let csv_path = &csv_path;
+    // SIGINT: Simulation::run has no way to stop from its callback, so the callback unwinds out of
+    // it with `Interrupted` (resume_unwind: no panic message) after the step it was called for;
+    // the model and its history are whole there (the callback comes after the step's record).
+    struct Interrupted;
+    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
         sim.run(|m| {
             let last = m.time >= end * (1.0 - 1e-12);
             outputs.observe(m, last);
@@ -317,17 +318,28 @@ fn run(
                 pb.set_message(format!("{:.3e} s step {} dt {:.2e} s", m.time, m.step, m.last.dt));
             }
             if otm_bridge::interrupted() {
-                // Simulation::run has no way to stop from its callback: finish the files here and exit.
-                pb.finish_and_clear();
-                let r = outputs.finish();
-                eprintln!("otm: interrupted at t = {:e} s, step {}; outputs finished", m.time, m.step);
-                if let Err(e) = r {
-                    eprintln!("otm: {e}");
-                }
-                let _ = csv_path;
-                std::process::exit(130);
+                std::panic::resume_unwind(Box::new(Interrupted));
             }
         })
+    }));
+    let res = match run {
+        Ok(res) => res,
+        Err(p) if p.is::<Interrupted>() => {
+            pb.finish_and_clear();
+            let fin = outputs.finish();
+            let csv = history_csv(&sim).and_then(|b| write_atomic(&csv_path, &b));
+            eprintln!(
+                "otm: interrupted at t = {:e} s, step {}; outputs finished, history in {}",
+                sim.model.time,
+                sim.model.step,
+                csv_path.display()
+            );
+            for e in [fin.err().map(anyhow::Error::from), csv.err()].into_iter().flatten() {
+                eprintln!("otm: {e:#}");
+            }
+            std::process::exit(130);
+        }
+        Err(p) => std::panic::resume_unwind(p),
     };
     pb.finish_and_clear();
     let out_seconds = outputs.seconds;

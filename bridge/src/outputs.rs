@@ -85,7 +85,7 @@ impl OutputConfig {
 }
 
 /// One output.
-pub trait Sink {
+pub trait Sink: Send {
     /// Every step.
     fn sample(&mut self, s: &Sample) -> Result<(), BridgeError>;
     /// Every `fields_every` steps, the first and the last.
@@ -173,6 +173,17 @@ impl Outputs {
             let _ = s.finish();
         }
         self.seconds += t.elapsed().as_secs_f64();
+    }
+
+    /// The first error of an output so far (that output is closed; the others go on). It is
+    /// also the error [`finish`](Self::finish) returns.
+    pub fn first_error(&self) -> Option<&BridgeError> {
+        self.error.as_ref()
+    }
+
+    /// The names of the outputs open now.
+    pub fn names(&self) -> Vec<&'static str> {
+        self.sinks.iter().map(|s| s.name()).collect()
     }
 
     /// The footing, when the scene has one.

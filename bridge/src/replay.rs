@@ -102,6 +102,6 @@ pub fn replay(path: &Path, o: &ZenohOptions, speed: f64) -> Result<Replayed, Bri
     std::thread::sleep(Duration::from_millis(200));
     reaction.undeclare().wait().map_err(zerr("undeclaring"))?;
     fields.undeclare().wait().map_err(zerr("undeclaring"))?;
-    session.close().wait().map_err(zerr("closing the session"))?;
+    session.close()?;
     Ok(n)
 }

@@ -1,12 +1,20 @@
 //! Zenoh: a peer session (loopback by default, multicast scouting off unless asked) publishing
 //! `otm/<run>/reaction` every step and `otm/<run>/fields` every field step (encodings in the crate
 //! documentation). Publications are reliable and block on congestion: a subscriber that is
-//! connected receives every sample, in order. Closing the session (on finish or drop) stops
-//! Zenoh's threads.
+//! connected receives every sample, in order.
+//!
+//! Closing a session does not stop Zenoh's threads: Zenoh 1.x runs its tokio runtimes (`app`,
+//! `acc`, `tx`, `rx`, `net`: six worker threads, more for blocking work) in a static pool of the
+//! `zenoh-runtime` crate that lives as long as the library. A host that unloads the library (an
+//! FMU master after fmi2FreeInstance) needs them gone: [`stop_runtimes`] shuts them down once no
+//! session of this library is open, and leaves the pool empty so that a later session starts
+//! fresh runtimes.
 
 use crate::frame::{Fields, Sample};
 use crate::outputs::{Sink, ZenohOptions};
 use crate::BridgeError;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::{Duration, Instant};
 use zenoh::qos::CongestionControl;
 use zenoh::Wait;
@@ -18,8 +26,98 @@ pub(crate) fn zerr(what: &str) -> impl FnOnce(zenoh::Error) -> BridgeError + '_ 
     move |e| BridgeError::Zenoh(format!("{what}: {e}"))
 }
 
+/// Sessions of this library opened by [`open_session`] and not yet closed.
+static OPEN_SESSIONS: AtomicUsize = AtomicUsize::new(0);
+/// Serialises opening sessions and stopping the runtimes.
+static RUNTIMES: Mutex<()> = Mutex::new(());
+
+/// A session opened by [`open_session`]: closed by [`Session::close`] or on drop, and counted
+/// while open (see [`stop_runtimes`]).
+pub struct Session(Option<zenoh::Session>);
+
+impl std::ops::Deref for Session {
+    type Target = zenoh::Session;
+    fn deref(&self) -> &zenoh::Session {
+        self.0.as_ref().expect("a session is open until closed")
+    }
+}
+
+impl Session {
+    pub fn close(mut self) -> Result<(), BridgeError> {
+        let s = self.0.take().expect("a session is closed once");
+        let r = s.close().wait().map_err(zerr("closing the session"));
+        drop(s);
+        OPEN_SESSIONS.fetch_sub(1, Ordering::SeqCst);
+        r
+    }
+}
+
+impl Drop for Session {
+    fn drop(&mut self) {
+        if let Some(s) = self.0.take() {
+            let _ = s.close().wait();
+            drop(s);
+            OPEN_SESSIONS.fetch_sub(1, Ordering::SeqCst);
+        }
+    }
+}
+
+/// Shut down Zenoh's static runtimes and join their threads, when no session opened by
+/// [`open_session`] is open (else nothing happens); returns how many runtimes were stopped.
+/// Zenoh starts new runtimes when a session is opened afterwards.
+///
+/// Zenoh has no API for this (zenoh-c's `zc_stop_z_runtime` drops the whole pool, after which
+/// Zenoh cannot be used again in the process), so this takes each runtime out of the pool's
+/// `OnceLock` cells in place. It relies on the layout of `zenoh_runtime::ZRuntimePool` (a
+/// newtype over `HashMap<ZRuntime, OnceLock<Runtime>>`, zenoh-runtime pinned to =1.10.2) and
+/// checks it twice before touching anything: the sizes agree and the pool's own `Debug` lists
+/// exactly the cells that the map view sees initialised.
+pub fn stop_runtimes() -> Result<usize, BridgeError> {
+    use std::collections::HashMap;
+    use std::sync::OnceLock;
+    use zenoh_runtime::{ZRuntime, ZRuntimePool, ZRUNTIME_POOL};
+    type Cells = HashMap<ZRuntime, OnceLock<tokio::runtime::Runtime>>;
+    let _g = RUNTIMES.lock().unwrap_or_else(|e| e.into_inner());
+    if OPEN_SESSIONS.load(Ordering::SeqCst) != 0 {
+        return Ok(0);
+    }
+    if std::mem::size_of::<ZRuntimePool>() != std::mem::size_of::<Cells>() {
+        return Err(BridgeError::Zenoh("zenoh_runtime::ZRuntimePool is not the expected newtype".into()));
+    }
+    let pool: &ZRuntimePool = &ZRUNTIME_POOL;
+    let seen = format!("{pool:?}");
+    // SAFETY: ZRuntimePool is a single-field tuple struct around Cells (checked by size above
+    // and by its Debug below before anything is written back). The bitwise copy is written back
+    // below and never dropped, so the table has one owner again when this returns.
+    let mut cells: Cells = unsafe { std::ptr::read(std::ptr::from_ref(pool).cast::<Cells>()) };
+    let initialised: Vec<ZRuntime> = cells.iter().filter(|(_, c)| c.get().is_some()).map(|(k, _)| *k).collect();
+    let expected = format!("ZRuntimePool {{ initialized: {initialised:?}, .. }}");
+    if seen != expected {
+        std::mem::forget(cells);
+        return Err(BridgeError::Zenoh(format!(
+            "zenoh_runtime::ZRuntimePool does not look as expected ({seen} vs {expected}): its threads are left running"
+        )));
+    }
+    let runtimes: Vec<tokio::runtime::Runtime> = cells.values_mut().filter_map(OnceLock::take).collect();
+    // SAFETY: the pool lives in lazy_static's `Cell<MaybeUninit<T>>` (interior mutability), so
+    // writing through a pointer derived from the shared reference is allowed; no session of ours
+    // is open and RUNTIMES keeps new ones out, so no Zenoh code reads the pool meanwhile.
+    unsafe { std::ptr::write(writable(pool).cast::<Cells>(), cells) };
+    let n = runtimes.len();
+    for rt in runtimes {
+        // Joins the worker and blocking threads (the workers run on the blocking pool).
+        rt.shutdown_timeout(Duration::from_secs(2));
+    }
+    Ok(n)
+}
+
+/// The address of the pool, for writing it back (see the SAFETY notes in [`stop_runtimes`]).
+fn writable<T>(r: &T) -> *mut T {
+    std::ptr::from_ref(r).cast_mut()
+}
+
 /// Open a peer session with these endpoints.
-pub fn open_session(o: &ZenohOptions) -> Result<zenoh::Session, BridgeError> {
+pub fn open_session(o: &ZenohOptions) -> Result<Session, BridgeError> {
     let mut c = zenoh::Config::default();
     let json = |v: &[String]| serde_json::to_string(v).expect("strings serialise");
     let listen: Vec<String> =
@@ -31,12 +129,15 @@ pub fn open_session(o: &ZenohOptions) -> Result<zenoh::Session, BridgeError> {
     set(&mut c, "listen/endpoints", &json(&listen))?;
     set(&mut c, "connect/endpoints", &json(&o.connect))?;
     set(&mut c, "scouting/multicast/enabled", if o.multicast { "true" } else { "false" })?;
-    zenoh::open(c).wait().map_err(zerr("opening the session"))
+    let _g = RUNTIMES.lock().unwrap_or_else(|e| e.into_inner());
+    let s = zenoh::open(c).wait().map_err(zerr("opening the session"))?;
+    OPEN_SESSIONS.fetch_add(1, Ordering::SeqCst);
+    Ok(Session(Some(s)))
 }
 
 /// The Zenoh publisher of a run.
 pub struct ZenohSink {
-    session: Option<zenoh::Session>,
+    session: Option<Session>,
     reaction: Option<zenoh::pubsub::Publisher<'static>>,
     fields: Option<zenoh::pubsub::Publisher<'static>>,
     wait: Duration,
@@ -126,7 +227,7 @@ impl Sink for ZenohSink {
             std::thread::sleep(Duration::from_millis(200));
         }
         if let Some(s) = self.session.take() {
-            s.close().wait().map_err(zerr("closing the session"))?;
+            s.close()?;
         }
         Ok(())
     }

@@ -15,7 +15,14 @@
 //!   between threads is safe, if slow); different handles are independent and may be advanced
 //!   at the same time on different threads. Results do not depend on the number of threads.
 //!
-//! The library links no Zenoh, MCAP or Rerun code.
+//! Outputs: built with the cargo feature `bridge` (`cargo build --release -p otm-ffi --features
+//! bridge`), a handle opens the outputs its scene's `[output]` table names (Zenoh, MCAP, Rerun,
+//! VTK, as `otm run` does) when it is created, publishes the initial state, one reaction sample
+//! after each successful `otm_advance` (the fields every `fields_every` solver steps), and
+//! finishes them (the last sample marked `"last": true`, files flushed, sessions closed, Zenoh's
+//! threads stopped once no handle has a session open) in `otm_free`. The default build links no
+//! Zenoh, MCAP or Rerun code, and a scene that names an output is refused at creation with
+//! `OTM_ERR_UNSUPPORTED`. The header is the same for both builds.
 
 use otm_core::cosim::{CoSim, CoSimError, CoSimState};
 use std::cell::RefCell;
@@ -49,18 +56,64 @@ pub enum OtmStatus {
     /// The solver stopped (instability, inverted volume, step limit, or an earlier failure):
     /// restore a saved state or reset.
     OTM_ERR_STEP = 8,
-    /// The request is valid but not supported yet (load control of the footing).
+    /// The request is valid but not supported: load control of the footing (not yet), or a scene
+    /// that names an output (Zenoh, MCAP, Rerun, VTK) in a library built without the bridge.
     OTM_ERR_UNSUPPORTED = 9,
     /// The saved state belongs to a different model.
     OTM_ERR_STATE_MISMATCH = 10,
     /// A panic inside the library was caught; the handle may be inconsistent: free it.
     OTM_ERR_PANIC = 11,
+    /// An output of the scene (Zenoh, MCAP, Rerun, VTK) could not be opened, written or finished;
+    /// after `otm_advance` the advance itself succeeded (returned once, at the first failure).
+    OTM_ERR_OUTPUT = 12,
 }
 
 /// Opaque handle to one co-simulation run. Create with `otm_create_from_toml` or
 /// `otm_create_from_file`, release with `otm_free`.
 pub struct OtmHandle {
     sim: Mutex<CoSim>,
+    /// The open outputs (locked after `sim` when both are).
+    #[cfg(feature = "bridge")]
+    outputs: Mutex<Option<otm_bridge::CoSimOutputs>>,
+}
+
+/// The outputs the scene of `sim` names: opened (with the bridge), or refused (without).
+#[cfg(feature = "bridge")]
+fn open_outputs(sim: &CoSim) -> Res<Option<otm_bridge::CoSimOutputs>> {
+    let cfg = otm_bridge::OutputConfig::from_spec(&sim.scene().output);
+    otm_bridge::CoSimOutputs::open(&cfg, sim, sim.time())
+        .map_err(|e| Fail(OtmStatus::OTM_ERR_OUTPUT, format!("opening the outputs of the scene: {e}")))
+}
+
+#[cfg(not(feature = "bridge"))]
+fn open_outputs(sim: &CoSim) -> Res<()> {
+    let o = &sim.scene().output;
+    let named = [("zenoh_key", &o.zenoh_key), ("mcap", &o.mcap), ("rerun", &o.rerun), ("vtk", &o.vtk)];
+    match named.iter().find(|(_, v)| !v.trim().is_empty()) {
+        None => Ok(()),
+        Some((k, v)) => Err(Fail(
+            OtmStatus::OTM_ERR_UNSUPPORTED,
+            format!(
+                "output.{k} = \"{v}\": this libotm_ffi was built without the cargo feature `bridge` (no Zenoh, MCAP, \
+                 Rerun or VTK code), so it cannot serve the outputs of the scene's [output] table: rebuild it with \
+                 `cargo build --release -p otm-ffi --features bridge`, or leave output.{k} empty"
+            ),
+        )),
+    }
+}
+
+impl Drop for OtmHandle {
+    fn drop(&mut self) {
+        #[cfg(feature = "bridge")]
+        if let Some(o) = self.outputs.get_mut().unwrap_or_else(|e| e.into_inner()).take() {
+            if let Err(e) = o.finish() {
+                eprintln!("otm_free: finishing the outputs: {e}");
+            }
+            if let Err(e) = otm_bridge::cosim_out::stop_threads() {
+                eprintln!("otm_free: {e}");
+            }
+        }
+    }
 }
 
 /// Opaque saved state of a run (`otm_save_state`), released with `otm_state_free`.
@@ -191,7 +244,12 @@ unsafe fn create(
             parse_overrides(unsafe { string(overrides, "overrides") }?)?
         };
         let sim = build(&sets)?;
-        let h = Box::new(OtmHandle { sim: Mutex::new(sim) });
+        let _outputs = open_outputs(&sim)?;
+        let h = Box::new(OtmHandle {
+            sim: Mutex::new(sim),
+            #[cfg(feature = "bridge")]
+            outputs: Mutex::new(_outputs),
+        });
         // SAFETY: as above.
         unsafe { *out = Box::into_raw(h) };
         Ok(())
@@ -345,7 +403,23 @@ pub unsafe extern "C" fn otm_set_input(h: *mut OtmHandle, name: *const c_char, v
 #[no_mangle]
 pub unsafe extern "C" fn otm_advance(h: *mut OtmHandle, t_target: f64) -> OtmStatus {
     // SAFETY: forwarded contract.
-    guard("otm_advance", || unsafe { with_sim(h, |s| Ok(s.advance(t_target)?)) })
+    guard("otm_advance", || unsafe {
+        with_sim(h, |s| {
+            s.advance(t_target)?;
+            #[cfg(feature = "bridge")]
+            {
+                // SAFETY: `h` is live (with_sim checked it).
+                let mut o = (*h).outputs.lock().unwrap_or_else(|e| e.into_inner());
+                if let Some(o) = o.as_mut() {
+                    let last = s.time() >= s.scene().solver.end_time * (1.0 - 1e-12);
+                    if let Some(e) = o.publish(s, s.time(), last) {
+                        return Err(Fail(OtmStatus::OTM_ERR_OUTPUT, format!("the advance succeeded, but {e}")));
+                    }
+                }
+            }
+            Ok(())
+        })
+    })
 }
 
 /// Read the output `name` (UTF-8, NUL-terminated) into `*out`:

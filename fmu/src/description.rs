@@ -39,15 +39,27 @@ fn real(v: f64) -> String {
     format!("{v:?}")
 }
 
-/// The text of `modelDescription.xml`.
-pub fn model_description() -> String {
+/// What the library inside the FMU contains, in words.
+fn build_words(bridge: bool) -> &'static str {
+    if bridge {
+        "with the bridge: Zenoh, MCAP, Rerun and VTK outputs"
+    } else {
+        "lean build without Zenoh, MCAP or Rerun"
+    }
+}
+
+/// The text of `modelDescription.xml` of the FMU whose library was built with the bridge or not.
+pub fn model_description(bridge: bool) -> String {
     let mut x = String::new();
     let _ = writeln!(x, r#"<?xml version="1.0" encoding="UTF-8"?>"#);
     let _ = writeln!(
         x,
         r#"<fmiModelDescription fmiVersion="2.0" modelName="{MODEL_IDENTIFIER}" guid="{}" description="{}" generationTool="otm-fmu {}" version="{}" variableNamingConvention="structured" numberOfEventIndicators="0">"#,
         guid(),
-        esc("Optimal Transportation Meshfree soil under a rigid strip footing (otm); lean build without Zenoh, MCAP or Rerun"),
+        esc(&format!(
+            "Optimal Transportation Meshfree soil under a rigid strip footing (otm); {}",
+            build_words(bridge)
+        )),
         env!("CARGO_PKG_VERSION"),
         env!("CARGO_PKG_VERSION"),
     );
@@ -142,8 +154,8 @@ pub fn model_description() -> String {
     x
 }
 
-/// The text of `documentation/index.html`.
-pub fn documentation(scenes: &[String]) -> String {
+/// The text of `documentation/index.html` (`bridge`: as for [`model_description`]).
+pub fn documentation(scenes: &[String], bridge: bool) -> String {
     let mut h = String::new();
     h.push_str("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>otm_footing</title></head><body>\n");
     h.push_str("<h1>otm_footing: OTM soil under a rigid strip footing (FMI 2.0 co-simulation)</h1>\n");
@@ -155,13 +167,25 @@ pub fn documentation(scenes: &[String]) -> String {
          returns fmi2Discard with the reason in the log.</p>\n\
          <p>Parameters left unset keep the value of the chosen scene (the start values are those of the \
          default scene footing_dp). A parameter that does not apply to the scene's material, or a bad value, \
-         is refused at fmi2ExitInitializationMode with a logged message. This is the lean build: the \
-         output.* parameters (Zenoh, MCAP, Rerun) must stay empty.</p>\n\
+         is refused at fmi2ExitInitializationMode with a logged message.</p>\n\
          <p>FMU state: get/set keeps a copy in memory; the serialised state holds the scene text, the \
          parameters and the history of inputs and communication points, and fmi2DeSerializeFMUstate rebuilds the \
          state by replaying that history (bit-exact: the solver is deterministic), so its cost grows with \
          the simulated time.</p>\n",
     );
+    h.push_str(if bridge {
+        "<h2>Outputs</h2>\n<p>This FMU is built with the bridge. The scene's [output] table opens Zenoh, MCAP, \
+         Rerun and VTK outputs; the string parameters output.zenoh_key, output.mcap and output.rerun override \
+         its keys once set (\"\" turns that output off). They open at fmi2ExitInitializationMode (the initial \
+         state), every successful fmi2DoStep publishes one reaction sample (fields every fields_every solver \
+         steps), the step that reaches the stop time of fmi2SetupExperiment (or else fmi2Terminate) sends the \
+         sample marked last, and fmi2Terminate, fmi2Reset and fmi2FreeInstance finish them. Relative paths \
+         are relative to the master's working folder.</p>\n"
+    } else {
+        "<h2>Outputs</h2>\n<p>This is the lean build, without the bridge: a scene or an output.* parameter that \
+         names an output (Zenoh, MCAP, Rerun, VTK) is refused at fmi2ExitInitializationMode with a logged \
+         message.</p>\n"
+    });
     h.push_str("<h2>Variables</h2>\n<table border=\"1\"><tr><th>name</th><th>vr</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>description</th></tr>\n");
     for v in VARIABLES {
         let start = match v.start {

@@ -256,6 +256,11 @@ pub struct Fmu {
     last_ok: f64,
     pool: Option<Pool>,
     strings: Vec<CString>,
+    /// The stop time of fmi2SetupExperiment (the sample of the step reaching it is the last).
+    stop_time: Option<f64>,
+    /// The open outputs (the FMU with the bridge).
+    #[cfg(feature = "bridge")]
+    live: Option<otm_bridge::CoSimOutputs>,
 }
 
 /// The name of the `CoSim` output behind an output value reference.
@@ -290,6 +295,9 @@ impl Fmu {
             last_ok: 0.0,
             pool: None,
             strings: Vec::new(),
+            stop_time: None,
+            #[cfg(feature = "bridge")]
+            live: None,
         }
     }
 
@@ -366,12 +374,82 @@ impl Fmu {
         Ok(self.sim.as_mut().expect("built above"))
     }
 
-    pub fn setup_experiment(&mut self, start: f64) -> Res<fmi2Status> {
+    pub fn setup_experiment(&mut self, start: f64, stop: Option<f64>) -> Res<fmi2Status> {
         if !start.is_finite() {
             return err(format!("startTime = {start}: must be finite"));
         }
         self.start_time = start;
+        self.stop_time = stop.filter(|s| s.is_finite());
         Ok(fmi2OK)
+    }
+
+    /// Open the outputs the scene and the `output.*` parameters name, and publish the initial
+    /// state; the lean build refuses them.
+    fn open_outputs(&mut self) -> Res<()> {
+        self.close_outputs("fmi2ExitInitializationMode");
+        let sim = self.sim.as_ref().expect("built before the outputs");
+        let spec = crate::outputs::spec(&self.settings, &sim.cosim.scene().output);
+        #[cfg(not(feature = "bridge"))]
+        if let Some(why) = crate::outputs::lean_refusal(&self.settings, &spec) {
+            return err(why);
+        }
+        #[cfg(feature = "bridge")]
+        {
+            let t = self.start_time + sim.cosim.time();
+            let Some(live) = crate::outputs::open(&spec, &sim.cosim, t).map_err(|e| (fmi2Error, e))? else {
+                return Ok(());
+            };
+            self.event(&format!("outputs open: {}", live.names().join(", ")));
+            self.live = Some(live);
+        }
+        Ok(())
+    }
+
+    /// Publish the state after a successful step (the FMU with the bridge); a failing output is
+    /// logged once and makes the step's status fmi2Warning.
+    fn publish(&mut self, _time: f64) -> fmi2Status {
+        #[cfg(feature = "bridge")]
+        if let (Some(live), Some(sim)) = (self.live.as_mut(), self.sim.as_ref()) {
+            let last = self.stop_time.is_some_and(|s| _time >= s - 1e-9 * (s.abs() + 1.0));
+            if let Some(e) = live.publish(&sim.cosim, _time, last) {
+                self.log.log(fmi2Warning, "logStatusWarning", &format!("fmi2DoStep: {e}"));
+                return fmi2Warning;
+            }
+        }
+        fmi2OK
+    }
+
+    /// Finish the outputs (a last sample first where the run did not send one); errors are
+    /// logged as warnings. Returns whether all went well.
+    pub fn close_outputs(&mut self, _func: &str) -> bool {
+        #[cfg(feature = "bridge")]
+        if let Some(mut live) = self.live.take() {
+            let mut ok = true;
+            if let Some(e) = live.end() {
+                self.log.log(fmi2Warning, "logStatusWarning", &format!("{_func}: {e}"));
+                ok = false;
+            }
+            if let Err(e) = live.finish().map_err(|e| format!("finishing the outputs: {e}")) {
+                self.log.log(fmi2Warning, "logStatusWarning", &format!("{_func}: {e}"));
+                ok = false;
+            }
+            self.event("outputs finished");
+            return ok;
+        }
+        true
+    }
+
+    /// For fmi2FreeInstance: drop the model and join the solver's threads, then stop the threads
+    /// that outlive the outputs (Zenoh's runtimes, once no instance has a session open).
+    pub fn free_threads(mut self) {
+        self.sim = None;
+        drop(self.pool.take());
+        #[cfg(feature = "bridge")]
+        match otm_bridge::cosim_out::stop_threads() {
+            Ok(0) => {}
+            Ok(n) => self.event(&format!("{n} Zenoh runtime(s) stopped")),
+            Err(e) => self.log.log(fmi2Warning, "logStatusWarning", &format!("fmi2FreeInstance: {e}")),
+        }
     }
 
     pub fn enter_initialization(&mut self) -> Res<fmi2Status> {
@@ -383,6 +461,7 @@ impl Fmu {
         self.ensure_sim()?;
         self.history.clear();
         self.last_ok = self.start_time;
+        self.open_outputs()?;
         self.phase = Phase::StepComplete;
         self.event("initialised");
         Ok(fmi2OK)
@@ -390,11 +469,13 @@ impl Fmu {
 
     pub fn terminate(&mut self) -> Res<fmi2Status> {
         self.phase = Phase::Terminated;
-        Ok(fmi2OK)
+        Ok(if self.close_outputs("fmi2Terminate") { fmi2OK } else { fmi2Warning })
     }
 
     pub fn reset(&mut self) -> Res<fmi2Status> {
+        self.close_outputs("fmi2Reset");
         self.settings = Settings::default();
+        self.stop_time = None;
         self.sim = None;
         self.history.clear();
         self.start_time = 0.0;
@@ -515,7 +596,7 @@ impl Fmu {
             Ok(()) => {
                 self.history.push(StepRecord { settlement: u, target, ok: true });
                 self.last_ok = ccp + h;
-                Ok(fmi2OK)
+                Ok(self.publish(ccp + h))
             }
             Err(e @ (CoSimError::Step(_) | CoSimError::MaxSteps(_) | CoSimError::Failed(_))) => {
                 self.history.push(StepRecord { settlement: u, target, ok: false });

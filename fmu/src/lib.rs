@@ -17,11 +17,14 @@
 //!   fmi2FreeInstance), and a lock serialises calls on it, so several instances in one process
 //!   may be stepped from different threads.
 //!
-//! The lean build links no Zenoh, MCAP or Rerun code; it refuses the `output.*` parameters.
+//! With the cargo feature `bridge` (the FMU that package-fmu builds) the instance publishes and
+//! records through otm-bridge ([`outputs`]); the lean build (`package-fmu --lean`) links no
+//! Zenoh, MCAP or Rerun code and refuses a run that names an output.
 
 pub mod description;
 pub mod fmi2;
 pub mod instance;
+pub mod outputs;
 pub mod params;
 mod serial;
 pub mod vars;
@@ -283,7 +286,11 @@ pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
         // SAFETY: made by Box::into_raw in fmi2Instantiate.
         let mut inst = unsafe { Box::from_raw(c as *mut Instance) };
         inst.magic = 0;
-        drop(inst);
+        let mut fmu = inst.fmu.into_inner().unwrap_or_else(|e| e.into_inner());
+        // Files flushed, sessions closed, the solver's threads joined; then the threads that
+        // outlive the outputs (Zenoh's runtimes), so that none outlives this call.
+        fmu.close_outputs("fmi2FreeInstance");
+        fmu.free_threads();
     }));
 }
 
@@ -298,13 +305,14 @@ pub unsafe extern "C" fn fmi2SetupExperiment(
     _tolerance_defined: fmi2Boolean,
     _tolerance: fmi2Real,
     start_time: fmi2Real,
-    _stop_time_defined: fmi2Boolean,
-    _stop_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
 ) -> fmi2Status {
+    let stop = (stop_time_defined != fmi2False).then_some(stop_time);
     // SAFETY: contract of the caller.
     unsafe {
         entry(c, "fmi2SetupExperiment", |fmu| {
-            fmu.call("fmi2SetupExperiment", allowed::INSTANTIATED, |f| f.setup_experiment(start_time))
+            fmu.call("fmi2SetupExperiment", allowed::INSTANTIATED, |f| f.setup_experiment(start_time, stop))
         })
     }
 }
@@ -918,7 +926,7 @@ mod tests {
 
     #[test]
     fn model_description_lists_every_variable_once() {
-        let x = description::model_description();
+        let x = description::model_description(false);
         for v in vars::VARIABLES {
             assert_eq!(x.matches(&format!("name=\"{}\"", v.name)).count(), 1, "{}", v.name);
         }

@@ -87,6 +87,11 @@ impl Settings {
         }
     }
 
+    /// A string value and whether the master set it.
+    pub fn string_set(&self, r: u32) -> (&str, bool) {
+        (self.string(r), self.set[Self::idx(Type::String, r)])
+    }
+
     /// A string value.
     pub fn string(&self, r: u32) -> &str {
         match &self.values[Self::idx(Type::String, r)] {
@@ -149,20 +154,9 @@ fn num(v: f64) -> String {
 }
 
 /// Read the scene named by the settings and map the parameters onto overrides (see the module
-/// documentation). Every refusal names the parameter, the value and the reason.
+/// documentation). Every refusal names the parameter, the value and the reason. The `output.*`
+/// parameters are not overrides: [`crate::outputs`] applies them to the outputs.
 pub fn resolve(s: &Settings, resources: Option<&Path>) -> Result<Build, String> {
-    // Outputs the lean FMU cannot serve.
-    for (r, what) in [(vr::ZENOH_KEY, "Zenoh publishing"), (vr::MCAP, "MCAP recording"), (vr::RERUN, "Rerun recording")]
-    {
-        let v = s.string(r);
-        if !v.is_empty() {
-            let name = crate::vars::find(Type::String, r).expect("in the table").1.name;
-            return Err(format!(
-                "{name} = \"{v}\": this is the lean otm_footing FMU, built without the bridge (no Zenoh, MCAP or Rerun): \
-                 it cannot serve {what}; leave {name} empty or use an FMU built with the bridge"
-            ));
-        }
-    }
     match s.string(vr::CONTROL) {
         "displacement" => {}
         "load" => {

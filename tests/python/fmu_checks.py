@@ -259,7 +259,6 @@ d.free()
 for params, needle in [
     ({"soil.cohesion": -1.0}, "soil.cohesion = -1.0: must be finite and >= 0 Pa"),
     ({"scene": "no_such_scene"}, 'scene = "no_such_scene": unknown scene'),
-    ({"output.mcap": "run.mcap"}, "lean otm_footing FMU"),
     ({"scene": "footing_vm", "soil.friction_angle": 30.0}, "soil.friction_angle = 30.0: does not apply"),
     ({"footing.control": "load"}, "load control"),
 ]:

@@ -109,5 +109,15 @@ fn a_run_interrupted_by_sigint_leaves_a_valid_mcap() {
     assert_eq!(steps, (0..n as u64).collect::<Vec<_>>());
     let p = py_read("mcap", &mcap);
     assert_eq!(p["topics"]["/otm/reaction"].as_u64().unwrap(), n as u64);
-    eprintln!("interrupted after {n} steps");
+    // The CSV history is written too (atomically: no temporary file left), up to the interruption.
+    let csv = dir.join("out/history.csv");
+    let text = std::fs::read_to_string(&csv).unwrap_or_else(|e| panic!("{}: {e}: {err}", csv.display()));
+    assert!(!dir.join("out/history.tmp").exists());
+    let rows: Vec<&str> = text.lines().collect();
+    assert!(rows[0].starts_with("step,time_s,"), "{}", rows[0]);
+    assert!(rows.len() >= 2, "the initial row at least: {text}");
+    let last_step: u64 = rows.last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(last_step < n as u64, "history rows stop at the interruption (step {last_step}, {n} reactions)");
+    assert!(err.contains("history in"), "{err}");
+    eprintln!("interrupted after {n} steps; history.csv has {} rows up to step {last_step}", rows.len() - 1);
 }

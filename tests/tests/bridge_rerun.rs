@@ -7,9 +7,7 @@ use bridge_common::*;
 
 #[test]
 fn rerun_sdk_reads_the_recording() {
-    if !built_with("rerun") {
-        return;
-    }
+    require("rerun");
     let dir = scratch("rerun");
     let o = otm_run(&dir, SETS, &["--rerun", "run.rrd", "--fields-every", "20", "--color-by", "plastic_strain"])
         .output()

@@ -1,5 +1,6 @@
 //! `cargo tree`: the core, the lean FMU and the default C library link none of Zenoh, MCAP, Rerun
-//! (nor the bridge); the bridge's default build links MCAP only, `full` all three.
+//! (nor the bridge); the bridge's default build (and `full`) links all three, a lean one
+//! (`--no-default-features`) none; the FMU and the C library built with `bridge` link all three.
 
 use std::process::Command;
 
@@ -30,6 +31,15 @@ fn core_lean_fmu_and_default_c_library_link_none_of_the_bridge() {
     for p in ["otm-core", "otm-fmu", "otm-ffi"] {
         assert_eq!(tree(&["-p", p]), Vec::<String>::new(), "{p} links part of the bridge");
     }
-    assert_eq!(tree(&["-p", "otm-bridge"]), vec!["mcap", "otm-bridge"]);
-    assert_eq!(tree(&["-p", "otm-bridge", "--features", "full"]), vec!["mcap", "otm-bridge", "rerun", "zenoh"]);
+    let all = vec!["mcap", "otm-bridge", "rerun", "zenoh"];
+    assert_eq!(tree(&["-p", "otm-bridge"]), all);
+    assert_eq!(tree(&["-p", "otm-bridge", "--features", "full"]), all);
+    assert_eq!(tree(&["-p", "otm-bridge", "--no-default-features"]), vec!["otm-bridge"]);
+    assert_eq!(
+        tree(&["-p", "otm-bridge", "--no-default-features", "--features", "mcap,vtk"]),
+        vec!["mcap", "otm-bridge"]
+    );
+    for p in ["otm-fmu", "otm-ffi"] {
+        assert_eq!(tree(&["-p", p, "--features", "bridge"]), all, "{p} --features bridge");
+    }
 }

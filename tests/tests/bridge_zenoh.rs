@@ -28,9 +28,7 @@ fn received(child: Child, out: &Path) -> Vec<serde_json::Value> {
 
 #[test]
 fn the_python_subscriber_receives_every_reaction_in_order_and_a_replay_again() {
-    if !built_with("zenoh") {
-        return;
-    }
+    require("zenoh");
     let dir = scratch("zenoh_sub");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let out = dir.join("received.json");
@@ -71,9 +69,7 @@ use otm_tests::structure;
 
 #[test]
 fn the_python_remote_model_over_step_matches_the_same_coupling_in_process() {
-    if !built_with("zenoh") {
-        return;
-    }
+    require("zenoh");
     let dir = scratch("zenoh_step");
     let ep = format!("tcp/127.0.0.1:{}", free_port());
     let (stop, h): (f64, f64) = (0.3, 0.01);

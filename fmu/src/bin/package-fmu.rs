@@ -1,10 +1,14 @@
-//! Build `otm_footing.fmu`: `cargo run --release -p otm-fmu --bin package-fmu [-- --out PATH]`.
+//! Build `otm_footing.fmu`: `cargo run --release -p otm-fmu --bin package-fmu [-- --lean] [--out PATH]`.
 //!
-//! Builds the shared library (`cargo build --release -p otm-fmu --lib`, with the cargo that runs
-//! this program), generates `modelDescription.xml` and `documentation/index.html` from the
-//! variable table, and zips them with `binaries/linux64/otm_footing.so` and every scene of
-//! `examples/scenes/` under `resources/`. The FMU lands in `<cargo target dir>/fmu/` (that is
-//! `target/fmu/otm_footing.fmu` by default) unless `--out` says otherwise.
+//! Builds the shared library (`cargo build --release -p otm-fmu --lib --features bridge`, with the
+//! cargo that runs this program; with `--lean` without the bridge), generates
+//! `modelDescription.xml` and `documentation/index.html` from the variable table, and zips them
+//! with `binaries/linux64/otm_footing.so` and every scene of `examples/scenes/` under
+//! `resources/`. The FMU lands in `<cargo target dir>/fmu/otm_footing.fmu` (the lean one in
+//! `<cargo target dir>/fmu/lean/otm_footing.fmu`; the modelIdentifier is `otm_footing` in both)
+//! unless `--out` says otherwise. The library is packed with its debug information stripped when
+//! binutils' `strip` is on the PATH. Both builds write the same `release/libotm_footing.so`: a lock
+//! file keeps two packagers from interleaving build and copy.
 
 use anyhow_free::*;
 use otm_footing::description::{documentation, model_description, MODEL_IDENTIFIER};
@@ -30,12 +34,17 @@ fn main() {
 fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut out: Option<PathBuf> = None;
+    let mut lean = false;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a path")?)),
+            "--lean" => lean = true,
             "-h" | "--help" => {
-                println!("package-fmu [--out PATH]: build {MODEL_IDENTIFIER}.fmu");
+                println!(
+                    "package-fmu [--lean] [--out PATH]: build {MODEL_IDENTIFIER}.fmu with the bridge (Zenoh, MCAP, \
+                     Rerun, VTK outputs), or with --lean without it"
+                );
                 return Ok(());
             }
             other => return Err(format!("unknown argument `{other}` (try --help)")),
@@ -47,22 +56,64 @@ fn run() -> Result<()> {
     let profile_dir = exe.parent().ok_or("package-fmu has no folder")?.to_path_buf();
     let target_dir = profile_dir.parent().ok_or("the profile folder has no parent")?.to_path_buf();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let mut args = vec!["build", "--release", "-p", "otm-fmu", "--lib"];
+    if !lean {
+        args.extend(["--features", "bridge"]);
+    }
+    let lock_dir = target_dir.join("fmu");
+    ctx(std::fs::create_dir_all(&lock_dir), &format!("creating {}", lock_dir.display()))?;
+    let lock = ctx(std::fs::File::create(lock_dir.join(".package.lock")), "creating the lock file")?;
+    // SAFETY: flock on a file descriptor we own; released when `lock` is closed.
+    if unsafe { libc::flock(std::os::fd::AsRawFd::as_raw_fd(&lock), libc::LOCK_EX) } != 0 {
+        return Err(format!("locking {}: {}", lock_dir.display(), std::io::Error::last_os_error()));
+    }
+    // The lean and the bridged build write the same release/ and deps/ libotm_footing.so: remove
+    // both so that cargo links the one asked for (a missing output makes its unit dirty), and
+    // check what came out.
+    let so = target_dir.join("release").join(format!("lib{MODEL_IDENTIFIER}.so"));
+    for p in [so.clone(), target_dir.join("release/deps").join(format!("lib{MODEL_IDENTIFIER}.so"))] {
+        if p.exists() {
+            ctx(std::fs::remove_file(&p), &format!("removing {}", p.display()))?;
+        }
+    }
+    let t = std::time::Instant::now();
     let status = ctx(
-        Command::new(&cargo)
-            .args(["build", "--release", "-p", "otm-fmu", "--lib"])
-            .env("CARGO_TARGET_DIR", &target_dir)
-            .current_dir(&root)
-            .status(),
+        Command::new(&cargo).args(&args).env("CARGO_TARGET_DIR", &target_dir).current_dir(&root).status(),
         &format!("running {cargo} build"),
     )?;
     if !status.success() {
-        return Err(format!("{cargo} build --release -p otm-fmu --lib failed ({status})"));
+        return Err(format!("{cargo} {} failed ({status})", args.join(" ")));
     }
-    let so = target_dir.join("release").join(format!("lib{MODEL_IDENTIFIER}.so"));
     if !so.is_file() {
         return Err(format!("{} was not built", so.display()));
     }
-    let binary = ctx(std::fs::read(&so), &format!("reading {}", so.display()))?;
+    // The release profile keeps line tables (263 MB with the bridge): the FMU gets a copy with
+    // the debug information stripped (`strip --strip-debug`, symbols kept; 22 MB) when binutils'
+    // strip is there, else the library as built.
+    let stripped = target_dir.join("fmu").join(format!("lib{MODEL_IDENTIFIER}.stripped.so"));
+    let strip_ok = Command::new("strip")
+        .arg("--strip-debug")
+        .arg("-o")
+        .arg(&stripped)
+        .arg(&so)
+        .status()
+        .is_ok_and(|s| s.success());
+    let packed = if strip_ok { &stripped } else { &so };
+    let binary = ctx(std::fs::read(packed), &format!("reading {}", packed.display()))?;
+    let _ = std::fs::remove_file(&stripped);
+    drop(lock);
+    // Zenoh's transport code names its source files (panic locations, line tables).
+    let needle = b"/zenoh-transport-";
+    let bridged = binary.windows(needle.len()).any(|w| w == needle);
+    if bridged == lean {
+        return Err(format!(
+            "{} is {} but the {} build was asked for",
+            so.display(),
+            if bridged { "bridged" } else { "lean" },
+            if lean { "lean" } else { "bridged" }
+        ));
+    }
+    let build_s = t.elapsed().as_secs_f64();
 
     let scenes_dir = root.join("examples/scenes");
     let mut scenes: Vec<PathBuf> = ctx(std::fs::read_dir(&scenes_dir), &format!("reading {}", scenes_dir.display()))?
@@ -76,7 +127,8 @@ fn run() -> Result<()> {
         return Err("the default scene examples/scenes/footing_dp.toml is missing".into());
     }
 
-    let out = out.unwrap_or_else(|| target_dir.join("fmu").join(format!("{MODEL_IDENTIFIER}.fmu")));
+    let fmu_dir = if lean { target_dir.join("fmu").join("lean") } else { target_dir.join("fmu") };
+    let out = out.unwrap_or_else(|| fmu_dir.join(format!("{MODEL_IDENTIFIER}.fmu")));
     if let Some(dir) = out.parent() {
         ctx(std::fs::create_dir_all(dir), &format!("creating {}", dir.display()))?;
     }
@@ -87,15 +139,23 @@ fn run() -> Result<()> {
         ctx(zip.start_file(name, opts.unix_permissions(mode)), name)?;
         ctx(zip.write_all(data), name)
     };
-    add("modelDescription.xml", model_description().as_bytes(), 0o644)?;
+    add("modelDescription.xml", model_description(!lean).as_bytes(), 0o644)?;
     add(&format!("binaries/linux64/{MODEL_IDENTIFIER}.so"), &binary, 0o755)?;
     for (p, n) in scenes.iter().zip(&names) {
         let text = ctx(std::fs::read(p), &format!("reading {}", p.display()))?;
         add(&format!("resources/{n}.toml"), &text, 0o644)?;
     }
-    add("documentation/index.html", documentation(&names).as_bytes(), 0o644)?;
+    add("documentation/index.html", documentation(&names, !lean).as_bytes(), 0o644)?;
     ctx(zip.finish(), "finishing the zip")?;
     let size = std::fs::metadata(&out).map(|m| m.len()).unwrap_or(0);
-    println!("{} ({} bytes; library {} bytes; scenes: {})", out.display(), size, binary.len(), names.join(", "));
+    println!(
+        "{} ({}; {} bytes; library {} bytes{}, built in {build_s:.1} s; scenes: {})",
+        out.display(),
+        if lean { "lean, without the bridge" } else { "with the bridge" },
+        size,
+        binary.len(),
+        if strip_ok { " (debug information stripped)" } else { " (not stripped: no `strip` found)" },
+        names.join(", ")
+    );
     Ok(())
 }

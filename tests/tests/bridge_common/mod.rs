@@ -15,20 +15,23 @@ pub const PY_PACKAGES: &[&str] = &["eclipse-zenoh", "mcap", "rerun-sdk==0.36.3",
 
 pub use otm_tests::target_dir;
 
-/// The bridge features the tests build `otm` with: `OTM_BRIDGE_FEATURES` or `full`.
+/// The bridge features the tests build `otm` with: `OTM_BRIDGE_FEATURES` or `full` (all of them,
+/// the same as the default build).
 pub fn features() -> String {
     std::env::var("OTM_BRIDGE_FEATURES").unwrap_or_else(|_| "full".into())
 }
 
-/// Whether the test build has `feature`; when OTM_BRIDGE_FEATURES leaves it out on purpose, the
-/// test says so loudly and returns (the default, `full`, has them all).
-pub fn built_with(feature: &str) -> bool {
+/// Fail unless the test build has `feature`: a test of an output never passes without running.
+/// (When the build the tests asked for has it but `otm` does not serve it, the run fails with
+/// the "built without the cargo feature" error.)
+pub fn require(feature: &str) {
     let f = features();
     let has = f == "full" || f.split(',').any(|x| x.trim() == feature || x.trim() == "full");
-    if !has {
-        eprintln!("NOT RUN: OTM_BRIDGE_FEATURES={f} leaves out `{feature}`");
-    }
-    has
+    assert!(
+        has,
+        "FAILED, NOT RUN: OTM_BRIDGE_FEATURES={f} leaves out `{feature}`, the output this test checks: run the \
+         tests with it (unset OTM_BRIDGE_FEATURES builds all of them)"
+    );
 }
 
 /// `otm` built with `cargo build --release -p otm-bridge --features <features()>`, once per test binary.

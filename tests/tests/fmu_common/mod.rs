@@ -15,24 +15,32 @@ pub const DIVISIONS: i32 = 8;
 pub use otm_tests::target_dir;
 
 /// Build the FMU with the one documented command (`cargo run --release -p otm-fmu --bin
-/// package-fmu`), into this test's temporary folder; once per test binary.
+/// package-fmu`: the FMU with the bridge), into this test's temporary folder; once per test binary.
 pub fn fmu() -> &'static Path {
     static FMU: OnceLock<PathBuf> = OnceLock::new();
-    FMU.get_or_init(|| {
-        let out = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu").join("otm_footing.fmu");
-        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-        let t = std::time::Instant::now();
-        let st = Command::new(&cargo)
-            .args(["run", "--release", "-p", "otm-fmu", "--bin", "package-fmu", "--", "--out"])
-            .arg(&out)
-            .env("CARGO_TARGET_DIR", target_dir())
-            .current_dir(ROOT)
-            .status()
-            .expect("run cargo");
-        assert!(st.success(), "package-fmu failed: {st}");
-        eprintln!("packaged {} in {:.1} s", out.display(), t.elapsed().as_secs_f64());
-        out
-    })
+    FMU.get_or_init(|| package(false))
+}
+
+/// The lean FMU (`package-fmu --lean`), into this test's temporary folder; once per test binary.
+pub fn fmu_lean() -> &'static Path {
+    static FMU: OnceLock<PathBuf> = OnceLock::new();
+    FMU.get_or_init(|| package(true))
+}
+
+fn package(lean: bool) -> PathBuf {
+    let out =
+        Path::new(env!("CARGO_TARGET_TMPDIR")).join(if lean { "fmu-lean" } else { "fmu" }).join("otm_footing.fmu");
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let t = std::time::Instant::now();
+    let mut c = Command::new(&cargo);
+    c.args(["run", "--release", "-p", "otm-fmu", "--bin", "package-fmu", "--", "--out"]).arg(&out);
+    if lean {
+        c.arg("--lean");
+    }
+    let st = c.env("CARGO_TARGET_DIR", target_dir()).current_dir(ROOT).status().expect("run cargo");
+    assert!(st.success(), "package-fmu failed: {st}");
+    eprintln!("packaged {} in {:.1} s", out.display(), t.elapsed().as_secs_f64());
+    out
 }
 
 /// The Rust co-simulation of the FMU's default scene with `mesh.divisions = 8`, built from the
