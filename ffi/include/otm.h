@@ -27,12 +27,16 @@ typedef enum {
   // The solver stopped (instability, inverted volume, step limit, or an earlier failure):
   // restore a saved state or reset.
   OTM_ERR_STEP = 8,
-  // The request is valid but not supported yet (load control of the footing).
+  // The request is valid but not supported: load control of the footing (not yet), or a scene
+  // that names an output (Zenoh, MCAP, Rerun, VTK) in a library built without the bridge.
   OTM_ERR_UNSUPPORTED = 9,
   // The saved state belongs to a different model.
   OTM_ERR_STATE_MISMATCH = 10,
   // A panic inside the library was caught; the handle may be inconsistent: free it.
   OTM_ERR_PANIC = 11,
+  // An output of the scene (Zenoh, MCAP, Rerun, VTK) could not be opened, written or finished;
+  // after `otm_advance` the advance itself succeeded (returned once, at the first failure).
+  OTM_ERR_OUTPUT = 12,
 } OtmStatus;
 
 // Opaque handle to one co-simulation run. Create with `otm_create_from_toml` or

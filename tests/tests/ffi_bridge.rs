@@ -102,7 +102,8 @@ fn the_c_client_records_the_mcap_its_scene_names_with_the_bridge() {
         .arg("-o")
         .arg(&exe)
         .arg(format!("-L{}", dir.display()))
-        .arg(format!("-Wl,-rpath,{}", dir.display()))
+        // DT_RPATH (searched before LD_LIBRARY_PATH, which cargo points at the lean deps/ copy).
+        .arg(format!("-Wl,--disable-new-dtags,-rpath,{}", dir.display()))
         .args(["-lotm_ffi", "-lm"])
         .status()
         .expect("cc");
@@ -113,7 +114,12 @@ fn the_c_client_records_the_mcap_its_scene_names_with_the_bridge() {
     // footing.c SCENE DIVISIONS T_END STEPS: STEPS advances, then back to the state saved at
     // STEPS/2 and the second half again.
     let steps = 8;
-    let o = Command::new(&exe).arg(&scene).args(["4", "0.4", &steps.to_string()]).output().unwrap();
+    let o = Command::new(&exe)
+        .arg(&scene)
+        .args(["4", "0.4", &steps.to_string()])
+        .env_remove("LD_LIBRARY_PATH")
+        .output()
+        .unwrap();
     assert!(o.status.success(), "the C client failed: {}", String::from_utf8_lossy(&o.stderr));
     let (counts, schemas, got) = bridge_common::rust_mcap(&mcap);
     let expected = 1 + steps + (steps - steps / 2);
