@@ -111,6 +111,7 @@ impl Outputs {
     pub fn open(cfg: &OutputConfig, scene: &Scene, model: &Model) -> Result<Self, BridgeError> {
         cfg.check_features()?;
         let footing = Footing::of(scene, model);
+        #[allow(unused_mut)] // pushed to only by the output features
         let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
         if !cfg.is_empty() && footing.is_none() {
             return Err(BridgeError::NoFooting);

@@ -86,11 +86,11 @@ fn open_outputs(sim: &CoSim) -> Res<Option<otm_bridge::CoSimOutputs>> {
 }
 
 #[cfg(not(feature = "bridge"))]
-fn open_outputs(sim: &CoSim) -> Res<()> {
+fn open_outputs(sim: &CoSim) -> Res<Option<()>> {
     let o = &sim.scene().output;
     let named = [("zenoh_key", &o.zenoh_key), ("mcap", &o.mcap), ("rerun", &o.rerun), ("vtk", &o.vtk)];
     match named.iter().find(|(_, v)| !v.trim().is_empty()) {
-        None => Ok(()),
+        None => Ok(None),
         Some((k, v)) => Err(Fail(
             OtmStatus::OTM_ERR_UNSUPPORTED,
             format!(
