@@ -56,8 +56,6 @@ pub enum BridgeError {
     Zenoh(String),
     #[error("Rerun: {0}")]
     Rerun(String),
-    #[error("the scene has no footing: the bridge's reaction needs a first [[prescribed]] entry on component y")]
-    NoFooting,
     #[error("{0}")]
     Other(String),
 }

@@ -113,9 +113,6 @@ impl Outputs {
         let footing = Footing::of(scene, model);
         #[allow(unused_mut)] // pushed to only by the output features
         let mut sinks: Vec<Box<dyn Sink>> = Vec::new();
-        if !cfg.is_empty() && footing.is_none() {
-            return Err(BridgeError::NoFooting);
-        }
         #[cfg(feature = "mcap")]
         if let Some(p) = &cfg.mcap {
             sinks.push(Box::new(crate::mcap_out::McapSink::create(p, &scene.name)?));
@@ -151,18 +148,26 @@ impl Outputs {
         if self.sinks.is_empty() {
             return None;
         }
-        let sample = self.footing.as_ref()?.sample(m, last);
+        // A scene without a footing (the Taylor bar, Cook's membrane) publishes fields only.
+        let sample = self.footing.as_ref().map(|f| f.sample(m, last));
         let fields = self.fields_due(m.step, last).then(|| Fields::of(m));
-        self.publish(&sample, fields.as_ref());
-        Some(sample)
+        self.publish_parts(sample.as_ref(), fields.as_ref());
+        sample
     }
 
     /// Publish a sample (and fields) computed elsewhere (the lockstep server).
     pub fn publish(&mut self, sample: &Sample, fields: Option<&Fields>) {
+        self.publish_parts(Some(sample), fields);
+    }
+
+    fn publish_parts(&mut self, sample: Option<&Sample>, fields: Option<&Fields>) {
+        if sample.is_none() && fields.is_none() {
+            return;
+        }
         let t = std::time::Instant::now();
         let mut failed = Vec::new();
         for (i, s) in self.sinks.iter_mut().enumerate() {
-            let r = s.sample(sample).and_then(|_| fields.map_or(Ok(()), |f| s.fields(f)));
+            let r = sample.map_or(Ok(()), |x| s.sample(x)).and_then(|_| fields.map_or(Ok(()), |f| s.fields(f)));
             if let Err(e) = r {
                 eprintln!("otm: output {} failed and is closed: {e}", s.name());
                 failed.push(i);
@@ -256,5 +261,23 @@ mod tests {
         let bad = [("output.color_by".to_string(), "nope".to_string())];
         let e = Scene::from_file_with(std::path::Path::new(path), &bad).unwrap_err().to_string();
         assert!(e.contains("output.color_by"), "{e}");
+    }
+
+    #[cfg(feature = "vtk")]
+    #[test]
+    fn a_scene_without_a_footing_writes_fields_only() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/scenes/taylor_bar.toml");
+        let dir = std::env::temp_dir().join(format!("otm-nofooting-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        let sets = [("mesh.divisions".to_string(), "2".to_string()), ("output.vtk".into(), dir.display().to_string())];
+        let s = Scene::from_file_with(std::path::Path::new(path), &sets).unwrap();
+        let m = s.build().unwrap();
+        let mut o = Outputs::open(&OutputConfig::from_spec(&s.output), &s, &m).unwrap();
+        assert!(o.footing().is_none());
+        assert_eq!(o.observe(&m, true), None, "no footing, no reaction sample");
+        o.finish().unwrap();
+        let pvd = std::fs::read_to_string(dir.join("points.pvd")).unwrap();
+        assert!(pvd.contains("points_000000.vtu"), "{pvd}");
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

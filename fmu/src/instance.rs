@@ -177,11 +177,12 @@ impl Drop for Pool {
     }
 }
 
-/// One fmi2DoStep as the co-simulation saw it: the settlement input, the target time of the
+/// One fmi2DoStep as the co-simulation saw it: the driving input (settlement \[m\] or load
+/// \[N/m\], as `footing.control` says), the target time of the
 /// `CoSim` (FMU time minus the start time), and whether it succeeded.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepRecord {
-    pub settlement: f64,
+    pub input: f64,
     pub target: f64,
     pub ok: bool,
 }
@@ -588,23 +589,24 @@ impl Fmu {
             ));
         }
         let target = ccp + h - self.start_time;
-        let (u, _) = self.settings.real(vr::SETTLEMENT);
+        let (input, r) = crate::params::driving_input(&self.settings);
+        let (u, _) = self.settings.real(r);
         let pool = self.pool.as_ref().expect("a built model has a pool");
         let cosim = &mut sim.cosim;
-        let result = pool.install(|| cosim.set_input("footing.settlement", u).and_then(|()| cosim.advance(target)));
+        let result = pool.install(|| cosim.set_input(input, u).and_then(|()| cosim.advance(target)));
         match result {
             Ok(()) => {
-                self.history.push(StepRecord { settlement: u, target, ok: true });
+                self.history.push(StepRecord { input: u, target, ok: true });
                 self.last_ok = ccp + h;
                 Ok(self.publish(ccp + h))
             }
             Err(e @ (CoSimError::Step(_) | CoSimError::MaxSteps(_) | CoSimError::Failed(_))) => {
-                self.history.push(StepRecord { settlement: u, target, ok: false });
+                self.history.push(StepRecord { input: u, target, ok: false });
                 self.phase = Phase::StepFailed;
                 Err((
                     fmi2Discard,
                     format!(
-                        "the soil cannot reach t = {:e} s (settlement {u:e} m): {e}; the last good time is {:e} s: \
+                        "the soil cannot reach t = {:e} s ({input} = {u:e}): {e}; the last good time is {:e} s: \
                          restore an FMU state, reset, or terminate",
                         ccp + h,
                         self.last_ok
@@ -690,8 +692,12 @@ impl Fmu {
                 let cosim = pool
                     .install(|| -> Result<CoSim, String> {
                         let mut c = CoSim::from_toml_with(&build.text, &build.overrides).map_err(|e| e.to_string())?;
+                        let input = match c.footing().control {
+                            otm_core::scene::Control::Load => "footing.load",
+                            otm_core::scene::Control::Displacement => "footing.settlement",
+                        };
                         for (k, s) in history.iter().enumerate() {
-                            c.set_input("footing.settlement", s.settlement).map_err(|e| e.to_string())?;
+                            c.set_input(input, s.input).map_err(|e| e.to_string())?;
                             let r = c.advance(s.target);
                             if r.is_ok() != s.ok {
                                 return Err(format!(

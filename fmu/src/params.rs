@@ -157,19 +157,20 @@ fn num(v: f64) -> String {
 /// documentation). Every refusal names the parameter, the value and the reason. The `output.*`
 /// parameters are not overrides: [`crate::outputs`] applies them to the outputs.
 pub fn resolve(s: &Settings, resources: Option<&Path>) -> Result<Build, String> {
-    match s.string(vr::CONTROL) {
-        "displacement" => {}
-        "load" => {
-            return Err("footing.control = \"load\": load control of the footing is not supported yet by the solver \
-                        (otm_core::cosim); use \"displacement\" and drive footing.settlement"
-                .into())
-        }
+    let load_control = match s.string(vr::CONTROL) {
+        "displacement" => false,
+        "load" => true,
         other => return Err(format!("footing.control = \"{other}\": must be \"displacement\" or \"load\"")),
-    }
+    };
     let path = find_scene(s.string(vr::SCENE), resources)?;
     let text = std::fs::read_to_string(&path).map_err(|e| format!("scene file {}: {e}", path.display()))?;
     let scene = Scene::from_toml(&text).map_err(|e| format!("scene file {}: {e}", path.display()))?;
     let mut sets: Vec<(String, String)> = vec![("result".into(), "[]".into())];
+    if load_control {
+        // The footing becomes a rigid footing pushed by footing.load (otm_core::footing).
+        sets.push(("prescribed.0.control".into(), "\"load\"".into()));
+        sets.push(("prescribed.0.displacement".into(), "0".into()));
+    }
     let mut warnings = Vec::new();
     let material = match scene.material {
         MaterialSpec::DruckerPrager { .. } => "drucker_prager",
@@ -281,4 +282,14 @@ pub fn resolve(s: &Settings, resources: Option<&Path>) -> Result<Build, String> 
         sets.push(("prescribed.0.region.x".into(), format!("[{}, {}]", num(lo), num(hi))));
     }
     Ok(Build { source: path.display().to_string(), text, overrides: sets, warnings })
+}
+
+/// The input that drives the footing under the settings' `footing.control`: its name for
+/// [`otm_core::cosim::CoSim::set_input`] and its value reference.
+pub fn driving_input(s: &Settings) -> (&'static str, u32) {
+    if s.string(vr::CONTROL) == "load" {
+        ("footing.load", vr::LOAD)
+    } else {
+        ("footing.settlement", vr::SETTLEMENT)
+    }
 }

@@ -2,7 +2,7 @@
 //!
 //! `otm_core` keeps a state only in memory ([`otm_core::cosim::CoSim::save_state`]). The
 //! serialised form therefore holds what the state is made from: the scene text, the overrides,
-//! the FMU's settings and the history of the communication steps (settlement input and target
+//! the FMU's settings and the history of the communication steps (driving input and target
 //! time of every fmi2DoStep since initialisation). Deserialising rebuilds the model and replays
 //! that history: the solver is deterministic (its parallel reductions run in a fixed order), so
 //! the state comes back to the last bit, at the cost of recomputing the run.
@@ -10,7 +10,7 @@
 //! Layout (little endian): magic `OTMFMU2S`, format version (u32), GUID (string), phase (u8),
 //! start time and last good time (f64 bits), the settings (count, then per variable a tag
 //! 0 = real, 1 = integer, 2 = string, the value and a set flag), a flag for the built model
-//! and then its source, text, overrides and warnings, and the history (count, then settlement,
+//! and then its source, text, overrides and warnings, and the history (count, then the driving input (settlement or load),
 //! target, ok). Strings are a u64 length and UTF-8 bytes.
 
 use crate::instance::{Fmu, Phase, StepRecord};
@@ -131,7 +131,7 @@ pub fn encode(d: &Decoded) -> Vec<u8> {
     }
     w.u64(d.history.len() as u64);
     for s in &d.history {
-        w.f64(s.settlement);
+        w.f64(s.input);
         w.f64(s.target);
         w.u8(s.ok as u8);
     }
@@ -190,7 +190,7 @@ pub fn decode(bytes: &[u8]) -> Result<Decoded, String> {
     let n = r.len()?;
     let mut history = Vec::with_capacity(n);
     for _ in 0..n {
-        history.push(StepRecord { settlement: r.f64()?, target: r.f64()?, ok: r.u8()? != 0 });
+        history.push(StepRecord { input: r.f64()?, target: r.f64()?, ok: r.u8()? != 0 });
     }
     if !r.0.is_empty() {
         return Err(format!("{} trailing bytes", r.0.len()));

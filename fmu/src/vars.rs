@@ -133,7 +133,7 @@ pub static VARIABLES: &[Var] = &[
         vr::LOAD,
         "N/m",
         0.0,
-        "Footing load, positive down (drives the footing when footing.control = \"load\"; not supported yet)",
+        "Load on the whole rigid footing, positive down, reached at the end of the next step (linear from the present one); drives the footing when footing.control = \"load\"",
     ),
     real_out(
         "footing.reaction",
@@ -194,7 +194,7 @@ pub static VARIABLES: &[Var] = &[
         "footing.control",
         vr::CONTROL,
         "displacement",
-        "What drives the footing: \"displacement\" (or \"load\", not supported yet)",
+        "What drives the footing: \"displacement\" (footing.settlement) or \"load\" (footing.load, a rigid smooth footing)",
     ),
     str_par(
         "output.zenoh_key",

@@ -255,12 +255,42 @@ check("restored after the discard", out[0] > 0 and out == base[1], "next step id
 d.fmu.freeFMUstate(good)
 d.free()
 
+# --- load control: footing.control = "load" drives a rigid footing with footing.load
+lc = Master(**{"mesh.divisions": DIVISIONS, "footing.control": "load"})
+lc.init()
+code = status_of(lambda: lc.step(0.01))  # step() sets footing.settlement, which a load-controlled footing ignores
+settled = lc.fmu.getReal([VR["footing.displacement"]])[0]
+check("load control ignores footing.settlement", code == 0 and settled == 0.0, f"settlement {settled}")
+for k in range(N):
+    lc.fmu.setReal([VR["footing.load"]], [2.0e4 * min(1.0, (k + 1) / 10)])
+    lc.fmu.doStep(currentCommunicationPoint=lc.t, communicationStepSize=H)
+    lc.t += H
+r, u = lc.fmu.getReal([VR["footing.reaction"], VR["footing.displacement"]])
+check("load control", abs(r / 2.0e4 - 1) < 1e-9 and u > 0, f"load 20 kN/m -> reaction {r:.1f} N/m, settlement {u * 1e3:.3f} mm")
+st = lc.fmu.getFMUstate()
+blob = lc.fmu.serializeFMUstate(st)
+lc.fmu.freeFMUstate(st)
+lc.fmu.setReal([VR["footing.load"]], [2.5e4])
+lc.fmu.doStep(currentCommunicationPoint=lc.t, communicationStepSize=H)
+after = lc.fmu.getReal([VR["footing.displacement"]])[0]
+lc2 = Master(**{"mesh.divisions": DIVISIONS, "footing.control": "load"})
+lc2.init()
+st2 = lc2.fmu.deSerializeFMUstate(blob)
+lc2.fmu.setFMUstate(st2)
+lc2.fmu.freeFMUstate(st2)
+lc2.fmu.setReal([VR["footing.load"]], [2.5e4])
+lc2.fmu.doStep(currentCommunicationPoint=lc.t, communicationStepSize=H)
+again = lc2.fmu.getReal([VR["footing.displacement"]])[0]
+check("load control state serialised into a fresh instance", after == again and after != u, f"{after!r} == {again!r}")
+lc.free()
+lc2.free()
+
 # --- bad parameters refused at initialisation with a logged message
 for params, needle in [
     ({"soil.cohesion": -1.0}, "soil.cohesion = -1.0: must be finite and >= 0 Pa"),
     ({"scene": "no_such_scene"}, 'scene = "no_such_scene": unknown scene'),
     ({"scene": "footing_vm", "soil.friction_angle": 30.0}, "soil.friction_angle = 30.0: does not apply"),
-    ({"footing.control": "load"}, "load control"),
+    ({"footing.control": "force"}, 'footing.control = "force": must be "displacement" or "load"'),
 ]:
     bad = Master(**{"mesh.divisions": DIVISIONS, **params})
     bad.fmu.setupExperiment(startTime=0.0)
