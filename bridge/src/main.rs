@@ -49,6 +49,12 @@ enum Command {
         /// Let a remote model drive the footing over the Zenoh queryable `otm/<run>/step` (needs --zenoh).
         #[arg(long)]
         lockstep: bool,
+        /// Run the scene through the co-simulation interface, as the FMU and the C library do: every
+        /// H seconds set the footing input to the scene law's value at the end of the interval and
+        /// advance to it. Writes cosim.csv (time, input, settlement, reaction, substeps); a client
+        /// that drives the same law at the same H gets the same numbers to the last bit.
+        #[arg(long, value_name = "H")]
+        cosim_step: Option<f64>,
     },
     /// Publish a recorded run (MCAP) over Zenoh again.
     Replay {
@@ -281,6 +287,7 @@ fn run(
     quiet: bool,
     oargs: &OutputArgs,
     lockstep: bool,
+    cosim_step: Option<f64>,
 ) -> Result<()> {
     let path = resolve_scene(scene)?;
     let sets = parse_sets(set)?;
@@ -290,6 +297,9 @@ fn run(
         return run_lockstep(scene, &cfg, json);
     }
     let out = out.unwrap_or_else(|| PathBuf::from("out").join(&scene.name));
+    if let Some(h) = cosim_step {
+        return run_cosim(scene, h, &cfg, &out, json, quiet);
+    }
     let end = scene.solver.end_time;
     let mut sim = Simulation::new(scene).context("building the model")?;
     let mut outputs = Outputs::open(&cfg, &sim.scene, &sim.model).context("opening the outputs")?;
@@ -303,28 +313,24 @@ fn run(
     outputs.observe(&sim.model, false);
     let mut last_pos = 0;
     let csv_path = out.join("history.csv");
-    // SIGINT: Simulation::run has no way to stop from its callback, so the callback unwinds out of
-    // it with `Interrupted` (resume_unwind: no panic message) after the step it was called for;
-    // the model and its history are whole there (the callback comes after the step's record).
-    struct Interrupted;
-    let run = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        sim.run(|m| {
-            let last = m.time >= end * (1.0 - 1e-12);
-            outputs.observe(m, last);
-            let pos = ((m.time / end) * 1000.0) as u64;
-            if pos != last_pos {
-                last_pos = pos;
-                pb.set_position(pos);
-                pb.set_message(format!("{:.3e} s step {} dt {:.2e} s", m.time, m.step, m.last.dt));
-            }
-            if otm_bridge::interrupted() {
-                std::panic::resume_unwind(Box::new(Interrupted));
-            }
-        })
-    }));
-    let res = match run {
-        Ok(res) => res,
-        Err(p) if p.is::<Interrupted>() => {
+    // SIGINT stops the run after the step it came in (the model and its history are whole there).
+    let res = sim.run_while(|m| {
+        let last = m.time >= end * (1.0 - 1e-12);
+        outputs.observe(m, last);
+        let pos = ((m.time / end) * 1000.0) as u64;
+        if pos != last_pos {
+            last_pos = pos;
+            pb.set_position(pos);
+            pb.set_message(format!("{:.3e} s step {} dt {:.2e} s", m.time, m.step, m.last.dt));
+        }
+        if otm_bridge::interrupted() {
+            std::ops::ControlFlow::Break(())
+        } else {
+            std::ops::ControlFlow::Continue(())
+        }
+    });
+    let res = match res {
+        Err(otm_core::run::RunError::Stopped { .. }) if otm_bridge::interrupted() => {
             pb.finish_and_clear();
             let fin = outputs.finish();
             let csv = history_csv(&sim).and_then(|b| write_atomic(&csv_path, &b));
@@ -339,7 +345,7 @@ fn run(
             }
             std::process::exit(130);
         }
-        Err(p) => std::panic::resume_unwind(p),
+        res => res,
     };
     pb.finish_and_clear();
     let out_seconds = outputs.seconds;
@@ -362,6 +368,72 @@ fn run(
         println!("{}", serde_json::to_string(&summary)?);
     } else {
         println!("history          {}", csv_path.display());
+    }
+    Ok(())
+}
+
+/// `otm run --cosim-step H`: the scene law through the co-simulation interface.
+fn run_cosim(scene: Scene, h: f64, cfg: &OutputConfig, out: &Path, json: bool, quiet: bool) -> Result<()> {
+    if !(h.is_finite() && h > 0.0) {
+        bail!("--cosim-step {h}: must be finite and > 0 s");
+    }
+    let name = scene.name.clone();
+    let end = scene.solver.end_time;
+    let mut cosim = otm_core::cosim::CoSim::new(scene).context("building the co-simulation")?;
+    let mut outputs = otm_bridge::CoSimOutputs::open(cfg, &cosim, 0.0).context("opening the outputs")?;
+    let pb = if quiet { ProgressBar::hidden() } else { ProgressBar::new(1000) };
+    pb.set_style(
+        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% t={msg}")
+            .expect("valid template"),
+    );
+    let start = std::time::Instant::now();
+    let mut steps: Vec<otm_core::cosim::LawStep> = Vec::new();
+    let input = cosim.footing().control.input_name();
+    let ran = cosim.run_scene_law(h, |c, s| {
+        if let Some(o) = outputs.as_mut() {
+            if let Some(e) = o.publish(c, s.time, s.time >= end) {
+                eprintln!("otm: {e}");
+            }
+        }
+        pb.set_position((1000.0 * s.time / end) as u64);
+        pb.set_message(format!("{:.3e} s", s.time));
+        steps.push(*s);
+    });
+    let failed = ran.err();
+    pb.finish_and_clear();
+    let wall = start.elapsed().as_secs_f64();
+    let fin = outputs.map_or(Ok(()), |o| o.finish());
+    let mut csv = format!("time_s,{input},settlement_m,reaction_N_per_m,substeps\n");
+    for s in &steps {
+        csv.push_str(&format!("{:?},{:?},{:?},{:?},{}\n", s.time, s.input, s.settlement, s.reaction, s.substeps));
+    }
+    let csv_path = out.join("cosim.csv");
+    write_atomic(&csv_path, csv.as_bytes())?;
+    if let Some(e) = failed {
+        return Err(e).with_context(|| format!("co-simulation stopped; its steps so far in {}", csv_path.display()));
+    }
+    fin.context("outputs")?;
+    let last = steps.last().copied();
+    let peak = steps.iter().map(|s| s.reaction).fold(f64::NEG_INFINITY, f64::max);
+    let substeps: u64 = steps.iter().map(|s| s.substeps).sum();
+    println!("scene            {name} (co-simulation interface, {input} from the scene law every {h:e} s)");
+    println!("steps            {} communication steps, {substeps} substeps", steps.len());
+    println!("wall time        {wall:.2} s");
+    if let Some(l) = last {
+        println!(
+            "final            t = {:e} s, settlement {:.6e} m, reaction {:.6e} N/m",
+            l.time, l.settlement, l.reaction
+        );
+        println!("peak reaction    {peak:.6e} N/m (whole footing)");
+    }
+    println!("history          {}", csv_path.display());
+    if json {
+        let j = serde_json::json!({
+            "scene": name, "cosim_step": h, "steps": steps.len(), "substeps": substeps,
+            "final_reaction": last.map(|l| l.reaction), "peak_reaction": peak, "wall_time_s": wall,
+            "csv": csv_path.display().to_string(),
+        });
+        println!("{j}");
     }
     Ok(())
 }
@@ -412,8 +484,8 @@ fn replay(_: &Path, _: &ZenohArgs, _: f64) -> Result<()> {
 fn main() -> Result<()> {
     let cli = Cli::parse();
     match cli.command {
-        Command::Run { scene, set, json, out, quiet, outputs, lockstep } => {
-            run(&scene, &set, json, out, quiet, &outputs, lockstep)
+        Command::Run { scene, set, json, out, quiet, outputs, lockstep, cosim_step } => {
+            run(&scene, &set, json, out, quiet, &outputs, lockstep, cosim_step)
         }
         Command::Replay { mcap, zenoh, speed } => replay(&mcap, &zenoh, speed),
         Command::Report { quick, out, cases } => {

@@ -93,6 +93,22 @@ pub enum CoSimError {
     Failed(String),
 }
 
+/// One communication step of [`CoSim::run_scene_law`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LawStep {
+    /// End of the step \[s\].
+    pub time: f64,
+    /// The input set for the step (the scene law at `time`): settlement \[m\] or load \[N/m\],
+    /// positive down, as the footing's control says.
+    pub input: f64,
+    /// `footing.displacement` \[m, positive down\].
+    pub settlement: f64,
+    /// `footing.reaction` \[N/m, whole footing\].
+    pub reaction: f64,
+    /// Substeps of the step.
+    pub substeps: u64,
+}
+
 /// A whole co-simulation state: the model and the driver's memory. Restoring it gives the same
 /// numbers to the last bit.
 #[derive(Debug, Clone)]
@@ -261,6 +277,50 @@ impl CoSim {
         Ok(())
     }
 
+    /// The driving input the scene's own law gives at time `t` \[s\]: the settlement \[m,
+    /// positive down\] `-displacement * s(t)` of a displacement-controlled footing, or the load on
+    /// the whole footing \[N/m, positive down\] of a load-controlled one.
+    pub fn law_input(&self, t: f64) -> f64 {
+        let p = &self.scene.prescribed[0];
+        let s = p.law.eval(t, p.duration).0;
+        match self.footing.control {
+            Control::Displacement => -(p.displacement * s),
+            Control::Load => self.footing.whole_load(p.load * s),
+        }
+    }
+
+    /// Drive the footing by the scene's own law through this interface, as an outside program
+    /// does (the C and C++ examples, an FMU master, `otm run --cosim-step`): at `t_k = k h` for
+    /// `k = 1, 2, ...` up to `solver.end_time` (the step that reaches it, to round-off, ends there exactly), set the input to
+    /// [`law_input`](Self::law_input)`(t_k)` and advance to `t_k`; `each` sees the co-simulation
+    /// and the step after every one. A client that does the same gets the same numbers to the last
+    /// bit; against the scene run of [`crate::run::Simulation`] (the stable step along the law) the
+    /// difference is the time discretisation.
+    pub fn run_scene_law(&mut self, h: f64, mut each: impl FnMut(&CoSim, &LawStep)) -> Result<(), CoSimError> {
+        if !(h.is_finite() && h > 0.0) {
+            return Err(CoSimError::NonFinite { name: "communication step (must be finite and > 0)".into(), value: h });
+        }
+        let end = self.scene.solver.end_time;
+        let name = self.footing.control.input_name();
+        let mut k = 1u64;
+        while self.time() < end {
+            let t = if k as f64 * h >= end * (1.0 - 1e-12) { end } else { k as f64 * h };
+            let u = self.law_input(t);
+            self.set_input(name, u)?;
+            self.advance(t)?;
+            let step = LawStep {
+                time: self.time(),
+                input: u,
+                settlement: self.output("footing.displacement")?,
+                reaction: self.output("footing.reaction")?,
+                substeps: self.state.substeps,
+            };
+            each(self, &step);
+            k += 1;
+        }
+        Ok(())
+    }
+
     /// A named output now (see [`OUTPUTS`]):
     /// `footing.reaction` \[N/m, whole footing, positive when the soil pushes the footing up\],
     /// `footing.displacement` \[m, positive down, mean over the footing nodes\],
@@ -415,5 +475,21 @@ mod tests {
         c.set_input("footing.settlement", 1e-4).unwrap();
         c.advance(5.0 * dt).unwrap();
         assert_eq!(run(&mut c), a);
+    }
+
+    #[test]
+    fn the_scene_law_through_the_interface_lands_on_every_communication_point() {
+        let mut c = footing(0.2);
+        let mut steps = Vec::new();
+        c.run_scene_law(0.05, |_, s| steps.push(*s)).unwrap();
+        assert_eq!(steps.len(), 4);
+        assert_eq!(steps.last().unwrap().time, 0.2);
+        for s in &steps {
+            // footing_vm: u = 0.04 (t/4)^2, reached exactly at the end of every step.
+            assert_eq!(s.input, 0.04 * ((s.time / 4.0) * (s.time / 4.0)));
+            assert!((s.settlement - s.input).abs() < 1e-15);
+            assert!(s.substeps >= 1);
+        }
+        assert!(c.run_scene_law(f64::NAN, |_, _| {}).is_err());
     }
 }

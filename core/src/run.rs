@@ -5,6 +5,7 @@ use crate::integrator::{Model, StepError};
 use crate::observe::{ResultValue, Tracker};
 use crate::scene::{Scene, SceneError};
 use serde::Serialize;
+use std::ops::ControlFlow;
 use std::time::Instant;
 use thiserror::Error;
 
@@ -17,6 +18,8 @@ pub enum RunError {
     Step(#[from] StepError),
     #[error("stopped after solver.max_steps = {0} steps before reaching solver.end_time")]
     MaxSteps(u64),
+    #[error("stopped by the caller at t = {time:e} s, step {step}")]
+    Stopped { time: f64, step: u64 },
 }
 
 /// One row of the time history.
@@ -89,6 +92,16 @@ impl Simulation {
 
     /// Run to `solver.end_time`, calling `progress(model)` after every step.
     pub fn run(&mut self, mut progress: impl FnMut(&Model)) -> Result<Summary, RunError> {
+        self.run_while(|m| {
+            progress(m);
+            ControlFlow::Continue(())
+        })
+    }
+
+    /// Run to `solver.end_time`, calling `progress(model)` after every step; `Break` stops the run
+    /// after that step ([`RunError::Stopped`]: the model and its history are whole, the summary is
+    /// that of the stop, [`summary`](Self::summary)).
+    pub fn run_while(&mut self, mut progress: impl FnMut(&Model) -> ControlFlow<()>) -> Result<Summary, RunError> {
         let start = Instant::now();
         let end = self.scene.solver.end_time;
         let every = self.scene.output.history_every;
@@ -111,7 +124,9 @@ impl Simulation {
             if last || (every > 0 && self.model.step.is_multiple_of(every)) {
                 self.record();
             }
-            progress(&self.model);
+            if progress(&self.model).is_break() {
+                break Err(RunError::Stopped { time: self.model.time, step: self.model.step });
+            }
         };
         self.wall += start.elapsed().as_secs_f64();
         result?;

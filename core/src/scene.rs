@@ -541,6 +541,16 @@ pub enum Control {
     Load,
 }
 
+impl Control {
+    /// The co-simulation input that drives a footing of this control.
+    pub fn input_name(self) -> &'static str {
+        match self {
+            Control::Displacement => "footing.settlement",
+            Control::Load => "footing.load",
+        }
+    }
+}
+
 /// A prescribed displacement `u(t) = displacement * law(t / duration)` of the nodes in `region`,
 /// or with `control = "load"` a rigid footing on them pushed by `load * law(t / duration)`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -33,7 +33,15 @@ static int expect(OtmStatus s, OtmStatus expected, const char *what) {
     return 0;
 }
 
-static double settlement(double t) { return 0.04 * (t / 4.0) * (t / 4.0); }
+/* The scene's law u_f (t/t_f)^2, evaluated as otm evaluates it (the same bits). */
+static double settlement(double t) { return 0.04 * ((t / 4.0) * (t / 4.0)); }
+
+/* Communication point k of STEPS up to T_END: k h, the last one T_END itself (as
+ * `otm run --cosim-step h` and CoSim::run_scene_law step). */
+static double comm_time(int k, int steps, double t_end) {
+    double h = t_end / steps;
+    return k == steps ? t_end : k * h;
+}
 
 int main(int argc, char **argv) {
     if (argc < 2) {
@@ -84,7 +92,7 @@ int main(int argc, char **argv) {
     OtmState *saved = NULL;
     double reaction_at_save = 0.0, reaction_after = 0.0;
     for (int k = 1; k <= steps; ++k) {
-        double t = t_end * k / steps;
+        double t = comm_time(k, steps, t_end);
         double u = settlement(t);
         if (check(otm_set_input(h, "footing.settlement", u), "otm_set_input")) goto fail;
         if (check(otm_advance(h, t), "otm_advance")) goto fail;
@@ -131,7 +139,7 @@ int main(int argc, char **argv) {
             goto fail;
         }
         for (int k = steps / 2 + 1; k <= steps; ++k) {
-            double t = t_end * k / steps;
+            double t = comm_time(k, steps, t_end);
             if (check(otm_set_input(h, "footing.settlement", settlement(t)), "otm_set_input")) goto fail;
             if (check(otm_advance(h, t), "otm_advance")) goto fail;
         }

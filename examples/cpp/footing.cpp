@@ -81,7 +81,8 @@ class Run {
 
 }  // namespace otm
 
-static double settlement(double t) { return 0.04 * (t / 4.0) * (t / 4.0); }
+// The scene's law u_f (t/t_f)^2, evaluated as otm evaluates it (the same bits).
+static double settlement(double t) { return 0.04 * ((t / 4.0) * (t / 4.0)); }
 
 int main(int argc, char **argv) {
     if (argc < 2) {
@@ -104,7 +105,8 @@ int main(int argc, char **argv) {
         }
         std::printf("time,settlement,reaction,substeps\n");
         for (int k = 1; k <= steps; ++k) {
-            const double t = t_end * k / steps;
+            // Communication point k: k h, the last one t_end itself (as otm run --cosim-step h).
+            const double t = k == steps ? t_end : k * (t_end / steps);
             const double u = settlement(t);
             run.set("footing.settlement", u);
             run.advance(t);

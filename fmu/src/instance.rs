@@ -692,10 +692,7 @@ impl Fmu {
                 let cosim = pool
                     .install(|| -> Result<CoSim, String> {
                         let mut c = CoSim::from_toml_with(&build.text, &build.overrides).map_err(|e| e.to_string())?;
-                        let input = match c.footing().control {
-                            otm_core::scene::Control::Load => "footing.load",
-                            otm_core::scene::Control::Displacement => "footing.settlement",
-                        };
+                        let input = c.footing().control.input_name();
                         for (k, s) in history.iter().enumerate() {
                             c.set_input(input, s.input).map_err(|e| e.to_string())?;
                             let r = c.advance(s.target);

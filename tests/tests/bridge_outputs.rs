@@ -121,3 +121,46 @@ fn a_run_interrupted_by_sigint_leaves_a_valid_mcap() {
     assert!(err.contains("history in"), "{err}");
     eprintln!("interrupted after {n} steps; history.csv has {} rows up to step {last_step}", rows.len() - 1);
 }
+
+/// `otm run --cosim-step H`: the scene law through the co-simulation interface. Its cosim.csv is
+/// the curve of `CoSim::run_scene_law` (what an FMU master or a C client driving the same law at
+/// the same H computes) to the last bit, and it lies within the time discretisation of the plain
+/// run's reaction.
+#[test]
+fn cosim_step_runs_the_scene_law_through_the_cosimulation_interface() {
+    let dir = scratch("cosim_step");
+    let o = otm_run(&dir, SETS, &["--cosim-step", "0.01"]).output().unwrap();
+    let out = check(&o, "otm run --cosim-step");
+    let j = summary(&out);
+    let text = std::fs::read_to_string(dir.join("out/cosim.csv")).unwrap();
+    let rows: Vec<Vec<f64>> =
+        text.lines().skip(1).map(|l| l.split(',').map(|v| v.parse::<f64>().unwrap()).collect()).collect();
+    assert!(text.starts_with("time_s,footing.settlement,settlement_m,reaction_N_per_m,substeps"), "{text}");
+    let sets: Vec<(String, String)> =
+        SETS.iter().map(|s| s.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())).unwrap()).collect();
+    let mut c = otm_core::cosim::CoSim::from_file_with(&scene(), &sets).unwrap();
+    let mut ours = Vec::new();
+    c.run_scene_law(0.01, |_, s| ours.push(*s)).unwrap();
+    assert_eq!(rows.len(), ours.len());
+    assert_eq!(j["steps"].as_u64(), Some(ours.len() as u64));
+    for (r, s) in rows.iter().zip(&ours) {
+        for (a, b) in r.iter().zip([s.time, s.input, s.settlement, s.reaction, s.substeps as f64]) {
+            assert_eq!(a.to_bits(), b.to_bits(), "{r:?} vs {s:?}");
+        }
+    }
+    let last = ours.last().unwrap();
+    assert_eq!(last.time, 0.3, "the last step ends at solver.end_time");
+    // The plain run of the same scene (the stable step along the law).
+    let o = otm_run(&dir, SETS, &[]).output().unwrap();
+    let plain = summary(&check(&o, "otm run"));
+    let r = plain["results"].as_array().unwrap().iter().find(|r| r["name"] == "footing_load").unwrap()["value"]
+        .as_f64()
+        .unwrap();
+    let d = (last.reaction - r).abs() / r.abs();
+    println!(
+        "otm run --cosim-step 0.01: {} steps, final reaction {:.6} N/m; plain run {r:.6} N/m ({d:.2e})",
+        ours.len(),
+        last.reaction
+    );
+    assert!(d < 1e-2, "co-simulation path {} against the plain run {r}", last.reaction);
+}

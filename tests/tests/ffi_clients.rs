@@ -95,29 +95,18 @@ fn run_client(exe: &Path, args: &[&str]) -> Vec<Row> {
         .collect()
 }
 
-fn settlement(t: f64) -> f64 {
-    0.04 * (t / 4.0) * (t / 4.0)
-}
-
-/// The Rust API driven as the clients drive the library.
+/// The co-simulation path of the CLI (`otm run --cosim-step`, `CoSim::run_scene_law`): the
+/// scene's law at `t_k = k h`, the last step ending at `t_end`.
 fn rust_curve(t_end: f64, steps: u32) -> Vec<Row> {
     let sets =
         [("mesh.divisions".to_string(), DIVISIONS.to_string()), ("solver.end_time".to_string(), format!("{t_end:?}"))];
     let mut s = CoSim::from_file_with(&scene_path(), &sets).unwrap();
-    (1..=steps)
-        .map(|k| {
-            let t = t_end * f64::from(k) / f64::from(steps);
-            let u = settlement(t);
-            s.set_input("footing.settlement", u).unwrap();
-            s.advance(t).unwrap();
-            Row {
-                time: s.time(),
-                settlement: u,
-                reaction: s.output("footing.reaction").unwrap(),
-                substeps: s.output("solver.substeps").unwrap() as u32,
-            }
-        })
-        .collect()
+    let mut rows = Vec::new();
+    s.run_scene_law(t_end / f64::from(steps), |_, st| {
+        rows.push(Row { time: st.time, settlement: st.input, reaction: st.reaction, substeps: st.substeps as u32 })
+    })
+    .unwrap();
+    rows
 }
 
 #[track_caller]
@@ -145,6 +134,7 @@ fn c_and_cpp_clients_reproduce_the_rust_api_and_the_cli() {
         let Some(exe) = compile(compiler, std, src, name) else { continue };
         let rows = run_client(&exe, &args);
         assert_eq!(rows.len(), steps as usize);
+        // The CLI's co-simulation path (`otm run --cosim-step 0.1`) to the last bit.
         assert_bit_equal(&rows, &reference);
         ran += 1;
     }

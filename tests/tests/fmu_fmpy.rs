@@ -95,6 +95,55 @@ fn fmpy_simulate_with_an_input_file_matches_cosim() {
     assert!(d <= 1e-12, "fmpy simulate and CoSim differ by {d:e} of the peak reaction");
 }
 
+/// `fmpy simulate` against the CLI: the FMU's scene law fed through an input file (the value
+/// of each row is the settlement the step starting there reaches at its end, since fmpy sets an
+/// input at the start of a step and the FMU reaches it at the end) gives the curve of
+/// `otm run --cosim-step H` (`CoSim::run_scene_law`) for the same scene.
+#[test]
+fn fmpy_simulate_of_the_scene_law_matches_otm_run_cosim_step() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("fmu_simulate_law");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (h, n) = (0.01, 30);
+    let settings =
+        otm_footing::params::Settings::default().with("mesh.divisions", otm_footing::params::Value::Integer(DIVISIONS));
+    let b = otm_footing::params::resolve(&settings, Some(&Path::new(ROOT).join("examples/scenes"))).unwrap();
+    let mut sets = b.overrides.clone();
+    sets.push(("solver.end_time".into(), format!("{:?}", n as f64 * h)));
+    let mut c = otm_core::cosim::CoSim::from_toml_with(&b.text, &sets).unwrap();
+    let law: String = std::iter::once("time,footing.settlement\n".to_string())
+        .chain((0..=n).map(|k| format!("{:?},{:?}\n", k as f64 * h, c.law_input((k + 1).min(n) as f64 * h))))
+        .collect();
+    let input = dir.join("law.csv");
+    std::fs::write(&input, law).unwrap();
+    let output = dir.join("reaction.csv");
+    let st = Command::new(python().parent().unwrap().join("fmpy"))
+        .arg("simulate")
+        .arg(fmu())
+        .args(["--start-values", "mesh.divisions", &DIVISIONS.to_string(), "--input-file"])
+        .arg(&input)
+        .args(["--stop-time", &format!("{:?}", n as f64 * h), "--output-interval", &format!("{h:?}"), "--output-file"])
+        .arg(&output)
+        .args(["--output-variables", "footing.reaction", "footing.displacement"])
+        .status()
+        .expect("run fmpy simulate");
+    assert!(st.success(), "fmpy simulate failed: {st}");
+    let (_, rows) = read_csv(&output);
+    let mut ours = Vec::new();
+    c.run_scene_law(h, |_, s| ours.push(*s)).unwrap();
+    assert_eq!(rows.len(), ours.len() + 1, "the initial row and one per step");
+    let theirs: Vec<f64> = rows[1..].iter().map(|r| r[1]).collect();
+    let cli: Vec<f64> = ours.iter().map(|s| s.reaction).collect();
+    for (r, s) in rows[1..].iter().zip(&ours) {
+        assert!((r[0] - s.time).abs() <= 1e-15 && (r[2] - s.settlement).abs() <= 1e-15, "{r:?} vs {s:?}");
+    }
+    let d = rel_diff(&theirs, &cli);
+    println!(
+        "fmpy simulate of the scene law vs otm run --cosim-step {h}: {} steps, largest difference {d:.3e} of the peak",
+        ours.len()
+    );
+    assert!(d <= 1e-12, "fmpy simulate and otm run --cosim-step differ by {d:e} of the peak reaction");
+}
+
 use otm_tests::structure;
 
 #[test]
