@@ -34,24 +34,14 @@ pub fn require(feature: &str) {
     );
 }
 
-/// `otm` built once per test binary. With every output (`full`, the default build) it is the
-/// workspace build of all targets, whose dependency features are those of `cargo test
-/// --workspace`: its dependencies are already compiled, only `otm` itself is (about 10 s; a
-/// `-p otm-bridge` build unifies other features and compiles Zenoh and Rerun a second time, 7 min
-/// cold). Any other `OTM_BRIDGE_FEATURES` builds `-p otm-bridge --no-default-features --features ...`.
+/// `otm` built with `cargo build --release -p otm-bridge --features <features()>`, once per test binary.
 pub fn otm() -> &'static Path {
     static OTM: OnceLock<PathBuf> = OnceLock::new();
     OTM.get_or_init(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let t = std::time::Instant::now();
-        let f = features();
-        let args: Vec<&str> = if f == "full" {
-            vec!["build", "--release", "--workspace", "--all-targets"]
-        } else {
-            vec!["build", "--release", "-p", "otm-bridge", "--bin", "otm", "--no-default-features", "--features", &f]
-        };
         let st = Command::new(&cargo)
-            .args(&args)
+            .args(["build", "--release", "-p", "otm-bridge", "--bin", "otm", "--features", &features()])
             .env("CARGO_TARGET_DIR", target_dir())
             .current_dir(ROOT)
             .status()
