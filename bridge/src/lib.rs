@@ -60,6 +60,22 @@ pub enum BridgeError {
     Other(String),
 }
 
+impl BridgeError {
+    /// The mapper of an I/O error on `path` while `what` ("creating", "writing", ...).
+    pub(crate) fn io<'a>(what: &'static str, path: &'a std::path::Path) -> impl FnOnce(std::io::Error) -> Self + 'a {
+        move |source| BridgeError::Io { what, path: path.display().to_string(), source }
+    }
+}
+
+/// Create the folder that is to hold the file `path` (nothing for a bare file name).
+#[cfg_attr(not(any(feature = "mcap", feature = "rerun")), allow(dead_code))]
+pub(crate) fn create_parent_dir(path: &std::path::Path) -> Result<(), BridgeError> {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(d) => std::fs::create_dir_all(d).map_err(BridgeError::io("creating", d)),
+        None => Ok(()),
+    }
+}
+
 /// Which output features this build has.
 pub const FEATURES: &[(&str, bool)] = &[
     ("mcap", cfg!(feature = "mcap")),

@@ -100,18 +100,8 @@ fn err(e: mcap::McapError) -> BridgeError {
 
 impl McapSink {
     pub fn create(path: &Path, scene: &str) -> Result<Self, BridgeError> {
-        if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(d).map_err(|source| BridgeError::Io {
-                what: "creating",
-                path: d.display().to_string(),
-                source,
-            })?;
-        }
-        let f = std::fs::File::create(path).map_err(|source| BridgeError::Io {
-            what: "creating",
-            path: path.display().to_string(),
-            source,
-        })?;
+        crate::create_parent_dir(path)?;
+        let f = std::fs::File::create(path).map_err(BridgeError::io("creating", path))?;
         let mut w = mcap::WriteOptions::new()
             .compression(None)
             .profile("")
@@ -156,11 +146,7 @@ impl Sink for McapSink {
         if let Some(mut w) = self.w.take() {
             w.finish().map_err(|e| BridgeError::Mcap(format!("finishing {}: {e}", self.path.display())))?;
             use std::io::Write;
-            w.into_inner().flush().map_err(|source| BridgeError::Io {
-                what: "flushing",
-                path: self.path.display().to_string(),
-                source,
-            })?;
+            w.into_inner().flush().map_err(BridgeError::io("flushing", &self.path))?;
         }
         Ok(())
     }

@@ -48,11 +48,7 @@ pub fn fields_from_point_cloud(pc: &serde_json::Value) -> Result<serde_json::Val
 
 /// Replay `path` over Zenoh. `speed` scales the recorded time (1: as recorded, 0: no waiting).
 pub fn replay(path: &Path, o: &ZenohOptions, speed: f64) -> Result<Replayed, BridgeError> {
-    let bytes = std::fs::read(path).map_err(|source| BridgeError::Io {
-        what: "reading",
-        path: path.display().to_string(),
-        source,
-    })?;
+    let bytes = std::fs::read(path).map_err(BridgeError::io("reading", path))?;
     let session = open_session(o)?;
     let p = o.prefix();
     let declare = |k: String| {

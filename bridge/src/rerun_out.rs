@@ -27,13 +27,7 @@ fn ramp(s: f64) -> [u8; 4] {
 
 impl RerunSink {
     pub fn create(path: &Path, _scene: &str, color_by: &str) -> Result<Self, BridgeError> {
-        if let Some(d) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(d).map_err(|source| BridgeError::Io {
-                what: "creating",
-                path: d.display().to_string(),
-                source,
-            })?;
-        }
+        crate::create_parent_dir(path)?;
         let rec = rerun::RecordingStreamBuilder::new("otm").save(path).map_err(rerr)?;
         Ok(Self { rec: Some(rec), color_by: color_by.to_string() })
     }

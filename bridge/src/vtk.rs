@@ -20,14 +20,10 @@ pub struct VtkSink {
     written: Vec<(f64, String, String)>,
 }
 
-fn io<'a>(what: &'static str, path: &'a Path) -> impl FnOnce(std::io::Error) -> BridgeError + 'a {
-    move |source| BridgeError::Io { what, path: path.display().to_string(), source }
-}
-
 fn write_atomic(path: &Path, text: &str) -> Result<(), BridgeError> {
     let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, text).map_err(io("writing", &tmp))?;
-    std::fs::rename(&tmp, path).map_err(io("renaming to", path))
+    std::fs::write(&tmp, text).map_err(BridgeError::io("writing", &tmp))?;
+    std::fs::rename(&tmp, path).map_err(BridgeError::io("renaming to", path))
 }
 
 /// Inline binary data array: base64 of a UInt32 byte count followed by the little-endian values.
@@ -102,7 +98,7 @@ pub fn vtu(x: &[[f64; 2]], cells: &[Vec<u32>], point_data: &[(&str, usize, Vec<f
 
 impl VtkSink {
     pub fn create(dir: &Path) -> Result<Self, BridgeError> {
-        std::fs::create_dir_all(dir).map_err(io("creating", dir))?;
+        std::fs::create_dir_all(dir).map_err(BridgeError::io("creating", dir))?;
         Ok(Self { dir: dir.to_path_buf(), written: Vec::new() })
     }
 
