@@ -50,6 +50,8 @@ pub struct Settings {
     /// Remap a point when a principal stretch relative to the last remap leaves
     /// `[1 - tol, 1 + tol]`. Default 0.2.
     pub remap_tolerance: f64,
+    /// The locality `beta` of a remapped point. Default [`RemapBeta::Spacing`].
+    pub remap_beta: RemapBeta,
     /// Safety factor on the stable step of [`Model::stable_dt`]. Runs blew up at 2.0 and were stable
     /// at 1.4 on the vibrating bar, Cook's membrane and the footing. Default 0.8.
     pub cfl: f64,
@@ -92,6 +94,7 @@ impl Default for Settings {
             fbar: true,
             remap: true,
             remap_tolerance: 0.2,
+            remap_beta: RemapBeta::Reach,
             cfl: 0.8,
             dt_fixed: None,
             damping: 0.0,
@@ -102,6 +105,25 @@ impl Default for Settings {
             axisymmetric: false,
         }
     }
+}
+
+/// How a remap sets the locality `beta` of the point's new LME functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RemapBeta {
+    /// `beta` kept, and lowered only as far as needed for the support to reach the vertices of
+    /// the point's cell as they are now (10% margin), so the point stays inside the hull of its
+    /// neighbours (`beta_{k+1} <= beta_k`). The neighbour list is renewed. (Setting `beta` from
+    /// the current spacing by eq. 6 instead makes it grow where the nodes crowd, and the LME
+    /// Newton then fails under the rubber block's punch.)
+    #[default]
+    Reach,
+    /// The paper's step 6.1.1, `beta_{k+1} < beta_k`: `beta` divided by the largest eigenvalue of
+    /// `C` since the last remap. It only ever widens the support, also where the nodes crowd
+    /// (compression): measured on the rubber block (16 divisions, 452 remaps), it halves the
+    /// punch force (15.4 against 29.4 N/m without remapping) and roughens the pressure
+    /// (checkerboard 0.94 against 0.24).
+    Stretch,
 }
 
 /// Why a step stopped. Every variant names the step and the time.
@@ -300,20 +322,21 @@ pub struct Model {
 /// away: a near-zero-energy mode that the edge load excites.
 fn cell_spacing(x: &[Vec2], idx: &[u32]) -> f64 {
     let n = idx.len();
-    match std::env::var("OTM_SPACING").as_deref() {
-        Ok("mean") => {
-            (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).sum::<f64>() / n as f64
-        }
-        Ok("area") => {
-            let a = crate::discretization::polygon_area(x, idx);
-            if n == 3 {
-                (2.0 * a).sqrt()
-            } else {
-                a.sqrt()
-            }
-        }
-        _ => (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).fold(f64::INFINITY, f64::min),
-    }
+    (0..n).map(|i| (x[idx[(i + 1) % n] as usize] - x[idx[i] as usize]).norm()).fold(f64::INFINITY, f64::min)
+}
+
+/// `beta = gamma / h^2` (eq. 6) for a point at `xp` in the cell `idx` with vertices at `x`, `h` the
+/// cell's [`cell_spacing`], capped so that the support always reaches the cell's own vertices
+/// (with 10% margin): the point then lies inside the hull of its neighbours.
+fn cell_beta(x: &[Vec2], idx: &[u32], xp: Vec2, gamma: f64, support_tolerance: f64) -> f64 {
+    let h = cell_spacing(x, idx);
+    (gamma / (h * h)).min(reach_beta(x, idx, xp, support_tolerance))
+}
+
+/// The largest `beta` whose support reaches every vertex of the cell `idx` from `xp` (10% margin).
+fn reach_beta(x: &[Vec2], idx: &[u32], xp: Vec2, support_tolerance: f64) -> f64 {
+    let reach = idx.iter().map(|&a| (x[a as usize] - xp).norm()).fold(0.0, f64::max) * 1.1;
+    -support_tolerance.ln() / (reach * reach)
 }
 
 impl Model {
@@ -368,11 +391,8 @@ impl Model {
             points.body.push(cell_body[c]);
             points.h0.push(h);
             points.remaps.push(0);
-            // beta = gamma / h^2 (eq. 6), capped so that the support always reaches the cell's own
-            // vertices (with 10% margin): the point then lies inside the hull of its neighbours.
-            let reach = cell.iter().map(|&a| (mesh.vertices[a as usize] - xc).norm()).fold(0.0, f64::max) * 1.1;
-            let beta_max = -settings.support_tolerance.ln() / (reach * reach);
-            points.shape.push(Shape { beta: (settings.gamma / (h * h)).min(beta_max), ..Default::default() });
+            let beta = cell_beta(&mesh.vertices, cell, xc, settings.gamma, settings.support_tolerance);
+            points.shape.push(Shape { beta, ..Default::default() });
         }
         points.patch = mesh.patch.clone();
         if materials.iter().any(|m| m.has_history()) {
@@ -525,6 +545,7 @@ impl Model {
         let settings = &self.settings;
         let nodes = &self.nodes;
         let grid = &self.grid;
+        let cells = &self.mesh.cells;
         let (step, time) = (self.step, self.time);
         let pts = &mut self.points;
         let flags = &self.remap_flag;
@@ -544,13 +565,19 @@ impl Model {
                 let remap = all || flag;
                 if remap {
                     if !all {
-                        // beta shrinks with the largest stretch since the last remap (step 6.1.1).
-                        let rel = f * f_remap.try_inverse().unwrap_or_else(Mat3::identity);
-                        let c = rel.fixed_view::<2, 2>(0, 0).transpose() * rel.fixed_view::<2, 2>(0, 0);
-                        let lmax = c.symmetric_eigenvalues().max();
-                        if lmax > 1.0 {
-                            shape.beta /= lmax;
-                        }
+                        shape.beta = match settings.remap_beta {
+                            // Kept, widened only as far as the cell's vertices have moved away.
+                            RemapBeta::Reach => {
+                                shape.beta.min(reach_beta(&nodes.x, &cells[p], x, settings.support_tolerance))
+                            }
+                            // beta shrinks with the largest stretch since the last remap (step 6.1.1).
+                            RemapBeta::Stretch => {
+                                let rel = f * f_remap.try_inverse().unwrap_or_else(Mat3::identity);
+                                let c = rel.fixed_view::<2, 2>(0, 0).transpose() * rel.fixed_view::<2, 2>(0, 0);
+                                let lmax = c.symmetric_eigenvalues().max();
+                                shape.beta / lmax.max(1.0)
+                            }
+                        };
                         *remaps += 1;
                     }
                     *f_remap = *f;
@@ -560,18 +587,45 @@ impl Model {
                     shape.n.resize(shape.ids.len(), 0.0);
                     shape.grad.resize(shape.ids.len(), Vec2::zeros());
                 }
-                let rep = lme::evaluate(
-                    x,
-                    &nodes.x,
-                    &shape.ids,
-                    shape.beta,
-                    &mut shape.lambda,
-                    &settings.lme,
-                    &mut shape.n,
-                    &mut shape.grad,
-                )
-                .map_err(|source| StepError::Lme { step, time, point: p, source })?;
-                Ok((remap && !all, rep.path == LmePath::NelderMead))
+                let eval = |shape: &mut Shape| {
+                    lme::evaluate(
+                        x,
+                        &nodes.x,
+                        &shape.ids,
+                        shape.beta,
+                        &mut shape.lambda,
+                        &settings.lme,
+                        &mut shape.n,
+                        &mut shape.grad,
+                    )
+                };
+                let mut rep = eval(shape);
+                // Where the kept locality no longer gives converged LME functions (a point near
+                // the edge of its neighbours' hull in a strongly distorted region), the point is
+                // remapped with a support twice as wide in beta, up to four times.
+                let mut widened = false;
+                for _ in 0..4 {
+                    if rep.is_ok() || all {
+                        break;
+                    }
+                    shape.beta *= 0.5;
+                    let r = support_radius(shape.beta, settings.support_tolerance);
+                    grid.query(&nodes.x, x, r, &mut shape.ids);
+                    shape.ids.retain(|&a| nodes.body[a as usize] == body);
+                    shape.n.resize(shape.ids.len(), 0.0);
+                    shape.grad.resize(shape.ids.len(), Vec2::zeros());
+                    shape.lambda = Vec2::zeros();
+                    rep = eval(shape);
+                    widened = true;
+                }
+                if widened {
+                    *f_remap = *f;
+                    if !remap {
+                        *remaps += 1;
+                    }
+                }
+                let rep = rep.map_err(|source| StepError::Lme { step, time, point: p, source })?;
+                Ok(((remap || widened) && !all, rep.path == LmePath::NelderMead))
             })
             .collect();
         let mut remapped = 0;

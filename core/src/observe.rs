@@ -193,11 +193,14 @@ impl Tracker {
             ResultKind::EnergyDrift => Statistic::Max,
             _ => self.spec.statistic,
         };
-        self.value = Some(match (stat, self.value) {
-            (Statistic::Final, _) | (_, None) => v,
-            (Statistic::Max, Some(o)) => o.max(v),
-            (Statistic::Min, Some(o)) => o.min(v),
-        });
+        self.value = match (stat, self.value) {
+            // Kept from the first step that reached the time.
+            (Statistic::AtTime(_), Some(o)) => Some(o),
+            (Statistic::AtTime(t), None) => (model.time >= t * (1.0 - 1e-12) || last).then_some(v),
+            (Statistic::Final, _) | (_, None) => Some(v),
+            (Statistic::Max, Some(o)) => Some(o.max(v)),
+            (Statistic::Min, Some(o)) => Some(o.min(v)),
+        };
     }
 
     /// The reported value.

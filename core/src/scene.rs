@@ -38,7 +38,7 @@
 use crate::boundary::{PrescribedMotion, RigidLoad, TimeLaw, Traction};
 use crate::contact::{Contact, ContactPair, Master, Wall};
 use crate::discretization::{CellKind, Mesh};
-use crate::integrator::{Model, Settings, StepError};
+use crate::integrator::{Model, RemapBeta, Settings, StepError};
 use crate::material::common::{Hardening, Perzyna};
 use crate::material::drucker_prager::{DpFit, DruckerPrager};
 use crate::material::j2::J2;
@@ -418,6 +418,10 @@ pub struct SolverSpec {
     pub remap: bool,
     #[serde(default = "d_remap_tol")]
     pub remap_tolerance: f64,
+    /// `reach` (default: beta kept, lowered only to reach the cell's vertices) or `stretch` (the
+    /// paper's step 6.1.1); see `RemapBeta`.
+    #[serde(default)]
+    pub remap_beta: RemapBeta,
     #[serde(default = "d_cfl")]
     pub cfl: f64,
     /// Fixed time step \[s\]; default: the stable step.
@@ -601,8 +605,9 @@ pub struct InitialSpec {
     pub axial_mode_amplitude: f64,
 }
 
-/// Which value of a time history a result reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+/// Which value of a time history a result reports: `"final"`, `"max"`, `"min"`, or
+/// `{ at_time = T }`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
 pub enum Statistic {
     /// At the end of the run.
@@ -612,6 +617,10 @@ pub enum Statistic {
     Max,
     /// Smallest over the run.
     Min,
+    /// At the first step that reaches this time \[s\] (T > 0), or at the end of a run that ends
+    /// before T (as `final`): for example a load read on its plateau, before the geometry of
+    /// large deformation lifts it.
+    AtTime(f64),
 }
 
 /// What a result measures.
@@ -951,6 +960,13 @@ impl Scene {
         if !s.gravity.iter().all(|g| g.is_finite()) {
             return Err(invalid("solver.gravity", format!("{:?}", s.gravity), "must be finite"));
         }
+        for (i, r) in self.result.iter().enumerate() {
+            if let Statistic::AtTime(t) = r.statistic {
+                if !(t.is_finite() && t > 0.0) {
+                    return Err(invalid(&format!("result.{i}.statistic.at_time"), t, "must be finite and > 0"));
+                }
+            }
+        }
         for (i, p) in self.prescribed.iter().enumerate() {
             pos(&format!("prescribed.{i}.duration"), p.duration)?;
             if !p.displacement.is_finite() {
@@ -1063,6 +1079,7 @@ impl Scene {
             fbar: s.fbar,
             remap: s.remap,
             remap_tolerance: s.remap_tolerance,
+            remap_beta: s.remap_beta,
             cfl: s.cfl,
             dt_fixed: s.dt,
             damping: s.damping,

@@ -43,14 +43,23 @@ fn cook_membrane_locks_without_fbar() {
 }
 
 #[test]
-fn rubber_block_pressure_is_smoother_with_fbar() {
+fn rubber_block_pressure_is_smooth_with_fbar_and_remapping_keeps_the_response() {
     let d = ("mesh.divisions", "8");
     let with = run("rubber_block", &[d]);
     let without = run("rubber_block", &[d, ("solver.fbar", "false")]);
     let (a, b) = (value(&with, "pressure_checkerboard"), value(&without, "pressure_checkerboard"));
     println!("rubber_block 25%, divisions 8: checkerboard {a:.3} with F-bar, {b:.3} without");
-    assert!(a < 0.8 * b, "F-bar smooths the pressure: {a} vs {b}");
+    // Measured 0.37 against 1.25 (0.24 against 1.25 at 16 divisions); about 1 is noise.
+    assert!(a < 0.45 && a < 0.35 * b, "F-bar smooths the pressure: {a} vs {b}");
     assert!(value(&with, "min_jacobian") > 0.5);
+    // Remapping renews the neighbours and keeps beta (RemapBeta::Reach): the punch force is that
+    // of a run without remapping. The paper's shrinking beta (RemapBeta::Stretch) softens it.
+    let plain = run("rubber_block", &[d, ("solver.remap", "false")]);
+    let shrink = run("rubber_block", &[d, ("solver.remap_beta", "\"stretch\"")]);
+    let (f, f0, fs) = (value(&with, "punch_force"), value(&plain, "punch_force"), value(&shrink, "punch_force"));
+    println!("rubber_block 25%, divisions 8: punch force {f:.3} N/m remapped, {f0:.3} without remapping, {fs:.3} with beta shrinking ({} remaps)", value(&with, "remaps"));
+    assert!(value(&with, "remaps") > 0.0);
+    assert!((f / f0 - 1.0).abs() < 0.02, "remapping changed the response: {f} vs {f0}");
 }
 
 #[test]
@@ -61,4 +70,7 @@ fn rubber_block_reaches_50_percent_with_remapping() {
     assert!(j > 0.0 && j.is_finite());
     assert!(remaps > 0.0, "the large stretches trigger remapping");
     assert!(f.is_finite() && f > 0.0);
+    // More compression, more force (measured 84.8 against 29.7 N/m at 25%).
+    let quarter = value(&run("rubber_block", &[("mesh.divisions", "8")]), "punch_force");
+    assert!(f > 2.0 * quarter, "punch force {f} at 50% against {quarter} at 25%");
 }

@@ -1,8 +1,9 @@
 //! Strip footings on von Mises soils (section 4.1), coarse versions of the benchmarks.
 //!
-//! - `footing_vm`: rigid smooth footing on a weightless Tresca soil; the failure load must come
-//!   within 3% of Prandtl's (2 + pi) c b at a coarse resolution (4 elements per footing
-//!   half-width; the benchmark at the default resolution is held to 1%).
+//! - `footing_vm`: rigid smooth footing on a weightless Tresca soil; the failure load (read on
+//!   the plateau at u = 10 mm) lies above Prandtl's (2 + pi) c b and falls towards it from 10 to 20
+//!   divisions (2 and 4 elements per footing half-width), within 3% at 20; the load is on its
+//!   plateau there. The default resolution (80) is held to 1% by `otm report`.
 //! - `footing_vm_viscous`: Perzyna viscosity; the load rises with the rate sensitivity epsilon
 //!   and with the loading rate (the trends of Fig. 18).
 //! - `footing_vm_softening`: linear softening H = -1e4 Pa runs to the end for three gamma* at two
@@ -24,23 +25,40 @@ fn value(s: &Summary, name: &str) -> f64 {
 }
 
 #[test]
-fn footing_vm_coarse_reaches_prandtl() {
-    let s = run("footing_vm", &[("mesh.divisions", "20".into())]);
-    let r = s.results.iter().find(|r| r.name == "footing_load").unwrap();
-    let err = r.relative_error.unwrap();
-    println!(
-        "footing_vm divisions=20: load {:.1} N/m, Prandtl {:.1}, error {:+.2}%, {:.1} s",
-        r.value,
-        r.reference.unwrap(),
-        100.0 * err,
-        s.wall_time_s
-    );
-    assert!(err.abs() < 0.03, "error {err}");
-    let top = value(&s, "footing_load_top_stress");
+fn footing_vm_failure_load_converges_to_prandtl_on_its_plateau() {
+    let case = |d: usize| {
+        let sets = [("mesh.divisions", d.to_string()), ("output.history_every", "10".to_string())];
+        let path = format!("{}/../examples/scenes/footing_vm.toml", env!("CARGO_MANIFEST_DIR"));
+        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
+        let mut sim = Simulation::new(Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap()).unwrap();
+        let s = sim.run(|_| {}).unwrap();
+        let r = s.results.iter().find(|r| r.name == "footing_load").unwrap().clone();
+        let err = r.relative_error.unwrap();
+        // The load at t = 1.5 s (u = 5.6 mm instead of 10 mm): on the plateau too.
+        let col = sim.trackers.iter().position(|t| t.spec.name == "footing_load").unwrap();
+        let early = sim.history.iter().find(|h| h.time >= 1.5).unwrap();
+        let e = early.results[col];
+        println!(
+            "footing_vm divisions={d}: failure load {:.1} N/m, Prandtl {:.1}, error {:+.2}%; at u = {:.1} mm {:.1} N/m; {:.1} s",
+            r.value,
+            r.reference.unwrap(),
+            100.0 * err,
+            1e3 * 0.04 * (early.time / 4.0).powi(2),
+            e,
+            s.wall_time_s
+        );
+        assert!(value(&s, "kinetic_to_internal") < 1e-2, "quasi-static");
+        assert!(value(&s, "max_plastic_strain") > 0.01, "the soil failed");
+        (err, r.value, e, value(&s, "footing_load_top_stress"))
+    };
+    let (e10, ..) = case(10);
+    let (e20, load, early, top) = case(20);
+    assert!(e10 > 0.0 && e20 > 0.0, "kinematic side: errors {e10} {e20}");
+    assert!(e20 < 0.6 * e10, "no convergence: {e10} then {e20}");
+    assert!(e20 < 0.03, "error at 20 divisions {e20}");
+    assert!((early / load - 1.0).abs() < 5e-3, "not on a plateau: {early} at 1.5 s, {load} at 2 s");
     println!("footing_vm divisions=20: paper's top-point measure {top:.1} N/m");
-    assert!(top > 0.8 * r.value && top < 1.1 * r.value, "top measure {top} against reaction {}", r.value);
-    assert!(value(&s, "kinetic_to_internal") < 1e-2, "quasi-static");
-    assert!(value(&s, "max_plastic_strain") > 0.01, "the soil failed");
+    assert!(top > 0.8 * load && top < 1.1 * load, "top measure {top} against reaction {load}");
 }
 
 #[test]

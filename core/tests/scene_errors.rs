@@ -61,3 +61,26 @@ fn every_shipped_scene_parses_and_builds() {
     }
     assert!(n >= 4);
 }
+
+#[test]
+fn at_time_statistic_reads_the_first_step_at_that_time() {
+    let text = base().replace("statistic = \"max\"", "statistic = { at_time = 0.1 }");
+    assert!(text.contains("at_time"));
+    let e = err(&text.replace("at_time = 0.1", "at_time = -1.0"), &[]);
+    assert!(e.contains("result.1.statistic.at_time") && e.contains("> 0"), "{e}");
+    let run = |end: &str| {
+        let sets =
+            [("solver.end_time".to_string(), end.to_string()), ("output.history_every".to_string(), "1".to_string())];
+        let mut sim = otm_core::run::Simulation::new(Scene::from_toml_with(&text, &sets).unwrap()).unwrap();
+        let value = sim.run(|_| {}).unwrap().results[1].value;
+        (value, sim.history)
+    };
+    let (value, history) = run("0.2");
+    let row = history.iter().find(|r| r.time >= 0.1 * (1.0 - 1e-12)).unwrap();
+    assert_eq!(value, row.results[1], "at t = {}", row.time);
+    let last = history.last().unwrap();
+    assert!((last.time - 0.2).abs() < 1e-12 && last.results[1] != value, "the end differs from t = 0.1");
+    // A run that ends before the time reports its last value.
+    let (value, history) = run("0.05");
+    assert_eq!(value, history.last().unwrap().results[1]);
+}

@@ -162,7 +162,8 @@ fn c_and_cpp_clients_reproduce_the_rust_api_and_the_cli() {
         worst = worst.max((r.reaction - cli).abs() / peak);
     }
     let last = reference.last().unwrap();
-    let end = (last.reaction - sim.summary().results[col].value).abs() / last.reaction.abs();
+    // The CLI's reaction at the end (its footing_load result is read on the plateau, at 2 s).
+    let end = (last.reaction - hist.last().unwrap().results[col]).abs() / last.reaction.abs();
     eprintln!("co-simulation vs CLI: worst difference {worst:.3e} of the peak reaction, {end:.3e} at the end");
     assert!(worst < 5e-3, "worst difference {worst:.3e} of the peak");
     // The two runs use different time steps (the CLI takes the stable step along the quadratic

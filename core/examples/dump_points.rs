@@ -1,0 +1,52 @@
+//! Runs a scene and writes every material point's state at the end as CSV (diagnostics):
+//! `cargo run --release -p otm-core --example dump_points -- SCENE OUT.csv [KEY=VALUE]...`
+//! Columns: x, y \[m\], pressure (-tr sigma / 3) \[Pa\], sigma_xx, sigma_yy, sigma_xy \[Pa\], patch,
+//! J, eps_p, v, V (current and reference volume).
+use otm_core::run::Simulation;
+use otm_core::scene::Scene;
+use std::io::Write;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let [scene, out, rest @ ..] = args.as_slice() else {
+        return Err("usage: dump_points SCENE OUT.csv [KEY=VALUE]...".into());
+    };
+    let sets = rest
+        .iter()
+        .map(|s| s.split_once('=').map(|(k, v)| (k.to_string(), v.to_string())).ok_or(format!("{s}: not KEY=VALUE")))
+        .collect::<Result<Vec<_>, _>>()?;
+    let scene = Scene::from_file_with(std::path::Path::new(scene), &sets)?;
+    let mut sim = Simulation::new(scene)?;
+    let summary = sim.run(|_| {})?;
+    for r in &summary.results {
+        eprintln!("{} = {} {:?}", r.name, r.value, r.relative_error);
+    }
+    let m = &sim.model;
+    let p = m.pressure();
+    // Written next to the target and renamed: never a half-written file.
+    let tmp = format!("{out}.part");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+    writeln!(f, "x,y,p,sxx,syy,sxy,patch,j,eps_p,v,v0")?;
+    for i in 0..p.len() {
+        let s = &m.points.stress[i];
+        let eps = m.points.hist.get(i).map_or(0.0, |h| h.eps_p);
+        writeln!(
+            f,
+            "{},{},{},{},{},{},{},{},{},{},{}",
+            m.points.x[i].x,
+            m.points.x[i].y,
+            p[i],
+            s[(0, 0)],
+            s[(1, 1)],
+            s[(0, 1)],
+            m.points.patch[i],
+            m.points.vol[i] / m.points.vol0[i],
+            eps,
+            m.points.vol[i],
+            m.points.vol0[i]
+        )?;
+    }
+    f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    std::fs::rename(&tmp, out)?;
+    Ok(())
+}
