@@ -1,7 +1,7 @@
 //! Runs a scene and writes every material point's state at the end as CSV (diagnostics):
 //! `cargo run --release -p otm-core --example dump_points -- SCENE OUT.csv [KEY=VALUE]...`
 //! Columns: x, y \[m\], pressure (-tr sigma / 3) \[Pa\], sigma_xx, sigma_yy, sigma_xy \[Pa\], patch,
-//! J, eps_p, v, V (current and reference volume).
+//! J, eps_p, v, V (current and reference volume); and the nodes in OUT.csv.nodes.csv.
 use otm_core::run::Simulation;
 use otm_core::scene::Scene;
 use std::io::Write;
@@ -48,5 +48,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
     std::fs::rename(&tmp, out)?;
+    // The nodes next to it: OUT.nodes.csv with X, Y (reference) and x, y (current) [m].
+    let nodes_out = format!("{out}.nodes.csv");
+    let tmp = format!("{nodes_out}.part");
+    let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
+    writeln!(f, "X,Y,x,y")?;
+    for (x0, x) in m.nodes.x0.iter().zip(&m.nodes.x) {
+        writeln!(f, "{},{},{},{}", x0.x, x0.y, x.x, x.y)?;
+    }
+    f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+    std::fs::rename(&tmp, &nodes_out)?;
     Ok(())
 }
