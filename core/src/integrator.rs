@@ -50,7 +50,7 @@ pub struct Settings {
     /// Remap a point when a principal stretch relative to the last remap leaves
     /// `[1 - tol, 1 + tol]`. Default 0.2.
     pub remap_tolerance: f64,
-    /// The locality `beta` of a remapped point. Default [`RemapBeta::Spacing`].
+    /// The locality `beta` of a remapped point. Default [`RemapBeta::Reach`].
     pub remap_beta: RemapBeta,
     /// Safety factor on the stable step of [`Model::stable_dt`]. Runs blew up at 2.0 and were stable
     /// at 1.4 on the vibrating bar, Cook's membrane and the footing. Default 0.8.
