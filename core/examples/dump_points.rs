@@ -4,7 +4,7 @@
 //! J, eps_p, v, V (current and reference volume); and the nodes in OUT.csv.nodes.csv.
 use otm_core::run::Simulation;
 use otm_core::scene::Scene;
-use std::io::Write;
+use std::fmt::Write as _;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -23,15 +23,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     let m = &sim.model;
     let p = m.pressure();
-    // Written next to the target and renamed: never a half-written file.
-    let tmp = format!("{out}.part");
-    let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-    writeln!(f, "x,y,p,sxx,syy,sxy,patch,j,eps_p,v,v0")?;
+    let mut text = String::from("x,y,p,sxx,syy,sxy,patch,j,eps_p,v,v0\n");
     for i in 0..p.len() {
         let s = &m.points.stress[i];
         let eps = m.points.hist.get(i).map_or(0.0, |h| h.eps_p);
         writeln!(
-            f,
+            text,
             "{},{},{},{},{},{},{},{},{},{},{}",
             m.points.x[i].x,
             m.points.x[i].y,
@@ -46,17 +43,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             m.points.vol0[i]
         )?;
     }
-    f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    std::fs::rename(&tmp, out)?;
+    write_atomic(out, &text)?;
     // The nodes next to it: OUT.nodes.csv with X, Y (reference) and x, y (current) [m].
-    let nodes_out = format!("{out}.nodes.csv");
-    let tmp = format!("{nodes_out}.part");
-    let mut f = std::io::BufWriter::new(std::fs::File::create(&tmp)?);
-    writeln!(f, "X,Y,x,y")?;
+    let mut text = String::from("X,Y,x,y\n");
     for (x0, x) in m.nodes.x0.iter().zip(&m.nodes.x) {
-        writeln!(f, "{},{},{},{}", x0.x, x0.y, x.x, x.y)?;
+        writeln!(text, "{},{},{},{}", x0.x, x0.y, x.x, x.y)?;
     }
-    f.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-    std::fs::rename(&tmp, &nodes_out)?;
+    write_atomic(&format!("{out}.nodes.csv"), &text)?;
     Ok(())
+}
+
+/// Written next to the target and renamed: never a half-written file.
+fn write_atomic(path: &str, text: &str) -> std::io::Result<()> {
+    let tmp = format!("{path}.part");
+    let mut f = std::fs::File::create(&tmp)?;
+    std::io::Write::write_all(&mut f, text.as_bytes())?;
+    f.sync_all()?;
+    std::fs::rename(&tmp, path)
 }

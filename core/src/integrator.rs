@@ -562,6 +562,14 @@ impl Model {
             .with_min_len(MIN_CHUNK)
             .enumerate()
             .map(|(p, (shape, &x, &body, f, f_remap, remaps, &flag))| {
+                // The nodes of the point's body within the support of its beta.
+                let neighbours = |shape: &mut Shape| {
+                    let r = support_radius(shape.beta, settings.support_tolerance);
+                    grid.query(&nodes.x, x, r, &mut shape.ids);
+                    shape.ids.retain(|&a| nodes.body[a as usize] == body);
+                    shape.n.resize(shape.ids.len(), 0.0);
+                    shape.grad.resize(shape.ids.len(), Vec2::zeros());
+                };
                 let remap = all || flag;
                 if remap {
                     if !all {
@@ -581,11 +589,7 @@ impl Model {
                         *remaps += 1;
                     }
                     *f_remap = *f;
-                    let r = support_radius(shape.beta, settings.support_tolerance);
-                    grid.query(&nodes.x, x, r, &mut shape.ids);
-                    shape.ids.retain(|&a| nodes.body[a as usize] == body);
-                    shape.n.resize(shape.ids.len(), 0.0);
-                    shape.grad.resize(shape.ids.len(), Vec2::zeros());
+                    neighbours(shape);
                 }
                 let eval = |shape: &mut Shape| {
                     lme::evaluate(
@@ -609,11 +613,7 @@ impl Model {
                         break;
                     }
                     shape.beta *= 0.5;
-                    let r = support_radius(shape.beta, settings.support_tolerance);
-                    grid.query(&nodes.x, x, r, &mut shape.ids);
-                    shape.ids.retain(|&a| nodes.body[a as usize] == body);
-                    shape.n.resize(shape.ids.len(), 0.0);
-                    shape.grad.resize(shape.ids.len(), Vec2::zeros());
+                    neighbours(shape);
                     shape.lambda = Vec2::zeros();
                     rep = eval(shape);
                     widened = true;

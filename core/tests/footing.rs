@@ -12,12 +12,17 @@
 use otm_core::run::{Simulation, Summary};
 use otm_core::scene::Scene;
 
-fn run(name: &str, sets: &[(&str, String)]) -> Summary {
+fn simulate(name: &str, sets: &[(&str, String)]) -> (Simulation, Summary) {
     let path = format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"));
     let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
     let scene = Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap();
     let mut sim = Simulation::new(scene).unwrap();
-    sim.run(|_| {}).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"))
+    let s = sim.run(|_| {}).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"));
+    (sim, s)
+}
+
+fn run(name: &str, sets: &[(&str, String)]) -> Summary {
+    simulate(name, sets).1
 }
 
 fn value(s: &Summary, name: &str) -> f64 {
@@ -27,11 +32,8 @@ fn value(s: &Summary, name: &str) -> f64 {
 #[test]
 fn footing_vm_failure_load_converges_to_prandtl_on_its_plateau() {
     let case = |d: usize| {
-        let sets = [("mesh.divisions", d.to_string()), ("output.history_every", "10".to_string())];
-        let path = format!("{}/../examples/scenes/footing_vm.toml", env!("CARGO_MANIFEST_DIR"));
-        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.clone())).collect();
-        let mut sim = Simulation::new(Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap()).unwrap();
-        let s = sim.run(|_| {}).unwrap();
+        let (sim, s) =
+            simulate("footing_vm", &[("mesh.divisions", d.to_string()), ("output.history_every", "10".to_string())]);
         let r = s.results.iter().find(|r| r.name == "footing_load").unwrap().clone();
         let err = r.relative_error.unwrap();
         // The load at t = 1.5 s (u = 5.6 mm instead of 10 mm): on the plateau too.
