@@ -1,7 +1,10 @@
 //! F-bar over patches of material points (de Souza Neto, Pires and Owen; the paper's eq. 9-13).
 //!
 //! The patch Jacobian `Jbar = v_patch / V_patch` (eq. 11-12) replaces the volumetric part of F
-//! at every point of the patch: `Fbar = (Jbar / J)^(1/3) F` (eq. 13).
+//! at every point of the patch: `Fbar = (Jbar / J)^(1/3) F` (eq. 13). Where the plastic flow
+//! changes volume (Drucker-Prager with dilatancy) the patch volume is shared by the points'
+//! plastic dilation rather than given whole to each ([`point_jacobians`]); for plastically
+//! incompressible materials the two are the same.
 //!
 //! Plane strain: the paper writes the 3D exponent 1/3. With `F33 = 1` fixed, that scaling would
 //! stretch the out-of-plane direction and `det Fbar` would not equal `Jbar`. Following the physics
@@ -31,6 +34,41 @@ pub fn patch_jacobians(patch: &[u32], vol: &[f64], vol0: &[f64], v_patch: &mut [
     }
     for (j, &v) in jbar.iter_mut().zip(v_patch.iter()) {
         *j = v / *j;
+    }
+}
+
+/// Per-point F-bar Jacobians that keep the patch volume consistent with plastic dilatancy,
+/// written into `jpt` (one per point): `J*_i = Jbar (J^p_i / <J^p>)`, with `J^p_i = det F^p_i`
+/// (the plastic volume ratio of the point) and `<J^p> = sum V_i J^p_i / sum V_i` its reference-
+/// volume average over the patch (`jp_patch`, scratch, one per patch).
+///
+/// Why: eq. 13 gives every point of a patch the total volume ratio `Jbar`. A point whose plastic
+/// flow dilates (Drucker-Prager with `psi > 0`) then sees its elastic volume `Jbar / J^p_i`, and so
+/// its pressure, fall with its own dilation; under a pressure-dependent yield condition it weakens,
+/// dilates more, and a point-wise instability grows (the associated `dp_block` lost 60% of its
+/// strength with F-bar). In the mixed reading of F-bar (a constant pressure and dilatation per
+/// patch) the patch volume `Jbar sum V_i` is shared by points of one elastic volume ratio
+/// `Jbar / <J^p>`, each adding its own plastic dilation: `J*_i = Jbar J^p_i / <J^p>`. Then
+/// `sum V_i J*_i = Jbar sum V_i` and the elastic volume is the same at every point of the patch.
+/// For plastically incompressible materials (`J^p = 1`: J2, `psi = 0`, elasticity) `J*_i = Jbar`.
+pub fn point_jacobians(
+    patch: &[u32],
+    vol0: &[f64],
+    jp: &[f64],
+    jbar: &[f64],
+    jp_patch: &mut [f64],
+    v0_patch: &mut [f64],
+    jpt: &mut [f64],
+) {
+    jp_patch.iter_mut().for_each(|v| *v = 0.0);
+    v0_patch.iter_mut().for_each(|v| *v = 0.0);
+    for ((&p, &v0), &j) in patch.iter().zip(vol0).zip(jp) {
+        jp_patch[p as usize] += v0 * j;
+        v0_patch[p as usize] += v0;
+    }
+    for ((out, &p), &j) in jpt.iter_mut().zip(patch).zip(jp) {
+        let p = p as usize;
+        *out = jbar[p] * j * v0_patch[p] / jp_patch[p];
     }
 }
 
@@ -66,6 +104,24 @@ mod tests {
         // The isochoric part is untouched.
         let iso = |m: &Mat3| m.fixed_view::<2, 2>(0, 0) / m.fixed_view::<2, 2>(0, 0).determinant().sqrt();
         assert!((iso(&fb) - iso(&f)).norm() < 1e-14);
+    }
+
+    #[test]
+    fn point_jacobians_share_the_patch_volume_and_the_elastic_volume() {
+        let patch = [0, 0, 1];
+        let vol0 = [1.0, 3.0, 2.0];
+        let jp = [1.1, 1.0, 1.3];
+        let jbar = [1.2, 0.9];
+        let (mut a, mut b, mut out) = ([0.0; 2], [0.0; 2], [0.0; 3]);
+        point_jacobians(&patch, &vol0, &jp, &jbar, &mut a, &mut b, &mut out);
+        // The patch volume is kept ...
+        assert!((vol0[0] * out[0] + vol0[1] * out[1] - 1.2 * 4.0).abs() < 1e-14);
+        // ... and split so that the elastic volume ratio J*/J^p is the same at every point.
+        assert!((out[0] / jp[0] - out[1] / jp[1]).abs() < 1e-14);
+        // A patch of one point, or no plastic dilation: J* = Jbar.
+        assert!((out[2] - 0.9).abs() < 1e-15);
+        point_jacobians(&patch, &vol0, &[1.0; 3], &jbar, &mut a, &mut b, &mut out);
+        assert_eq!(out, [1.2, 1.2, 0.9]);
     }
 
     #[test]

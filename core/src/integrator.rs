@@ -299,6 +299,11 @@ pub struct Model {
     grid: CellGrid,
     jbar: Vec<f64>,
     vpatch: Vec<f64>,
+    /// Per-point F-bar Jacobian (see `fbar::point_jacobians`).
+    jpt: Vec<f64>,
+    /// Plastic volume ratio `det F^p` of every point (1 without history), and per-patch scratch.
+    jp: Vec<f64>,
+    jp_patch: Vec<f64>,
     jac: Vec<f64>,
     remap_flag: Vec<bool>,
     v_pred: Vec<Vec2>,
@@ -419,6 +424,9 @@ impl Model {
             grid: CellGrid::default(),
             jbar: vec![1.0; n_patches],
             vpatch: vec![0.0; n_patches],
+            jpt: vec![1.0; np],
+            jp: vec![1.0; np],
+            jp_patch: vec![0.0; n_patches],
             jac: vec![1.0; np],
             remap_flag: vec![true; np],
             v_pred: vec![Vec2::zeros(); nn],
@@ -668,7 +676,7 @@ impl Model {
             // deviator of sigma(Fbar) = tau / Jbar is scaled by Jbar / J. Using sigma(Fbar) on v
             // as it stands does work on intra-patch volume modes that no energy accounts for.
             let sig = if fbar_on {
-                let r = self.jbar[pts.patch[p] as usize] / self.jac[p];
+                let r = self.jpt[p] / self.jac[p];
                 let pm = sig.trace() / 3.0;
                 let dev = sig - Mat3::identity() * pm;
                 Mat3::identity() * pm + dev * r
@@ -959,6 +967,18 @@ impl Model {
                 &mut self.vpatch,
                 &mut self.jbar,
             );
+            for (j, h) in self.jp.iter_mut().zip(&self.points.hist) {
+                *j = h.fp.determinant();
+            }
+            fbar::point_jacobians(
+                &self.points.patch,
+                &self.points.vol0,
+                &self.jp,
+                &self.jbar,
+                &mut self.jp_patch,
+                &mut self.vpatch,
+                &mut self.jpt,
+            );
         }
 
         // 6. Remapping where flagged, and LME at the new positions for every point.
@@ -977,10 +997,10 @@ impl Model {
         // 8. Constitutive update with F-bar (eq. 13).
         let fbar_on = self.settings.fbar;
         let kin = self.kinematics;
-        let jbar = &self.jbar;
+        let jpt = &self.jpt;
         let materials = &self.materials;
-        let update = |p: usize, f: &Mat3, j: f64, patch: u32, mat: u16, hist: &mut PlasticHistory| {
-            let fb = if fbar_on { fbar::project(f, j, jbar[patch as usize], kin) } else { *f };
+        let update = |p: usize, f: &Mat3, j: f64, mat: u16, hist: &mut PlasticHistory| {
+            let fb = if fbar_on { fbar::project(f, j, jpt[p], kin) } else { *f };
             materials[mat as usize].update(&UpdateInput { f: fb, dt }, hist).map_err(|source| StepError::Material {
                 step,
                 time: t1,
@@ -990,19 +1010,13 @@ impl Model {
         };
         let pts = &mut self.points;
         let res: Result<(), StepError> = if pts.hist.is_empty() {
-            (
-                pts.stress.par_iter_mut(),
-                pts.f.par_iter(),
-                self.jac.par_iter(),
-                pts.patch.par_iter(),
-                pts.material.par_iter(),
-            )
+            (pts.stress.par_iter_mut(), pts.f.par_iter(), self.jac.par_iter(), pts.material.par_iter())
                 .into_par_iter()
                 .with_min_len(MIN_CHUNK)
                 .enumerate()
-                .try_for_each(|(p, (s, f, &j, &patch, &mat))| {
+                .try_for_each(|(p, (s, f, &j, &mat))| {
                     let mut h = PlasticHistory::default();
-                    *s = update(p, f, j, patch, mat, &mut h)?;
+                    *s = update(p, f, j, mat, &mut h)?;
                     Ok(())
                 })
         } else {
@@ -1010,15 +1024,14 @@ impl Model {
                 pts.stress.par_iter_mut(),
                 pts.f.par_iter(),
                 self.jac.par_iter(),
-                pts.patch.par_iter(),
                 pts.material.par_iter(),
                 pts.hist.par_iter_mut(),
             )
                 .into_par_iter()
                 .with_min_len(MIN_CHUNK)
                 .enumerate()
-                .try_for_each(|(p, (s, f, &j, &patch, &mat, h))| {
-                    *s = update(p, f, j, patch, mat, h)?;
+                .try_for_each(|(p, (s, f, &j, &mat, h))| {
+                    *s = update(p, f, j, mat, h)?;
                     Ok(())
                 })
         };
@@ -1161,7 +1174,7 @@ impl Model {
         let mut e = 0.0;
         for p in 0..pts.x.len() {
             let f = if self.settings.fbar {
-                fbar::project(&pts.f[p], self.jac[p], self.jbar[pts.patch[p] as usize], self.kinematics)
+                fbar::project(&pts.f[p], self.jac[p], self.jpt[p], self.kinematics)
             } else {
                 pts.f[p]
             };

@@ -192,7 +192,7 @@ fn single_body_scene_has_no_contact() {
     let m = scene("footing_vm", &[("mesh.divisions", "10".into())]).build().unwrap();
     assert!(m.contact.is_none());
     let m = scene("footing_dp_body", &[("mesh.divisions", "8".into())]).build().unwrap();
-    assert_eq!(m.contact.as_ref().map(|c| c.pairs.len()), Some(1));
+    assert_eq!(m.contact.as_ref().map(|c| c.pairs.len()), Some(2));
 }
 
 #[test]

@@ -129,7 +129,7 @@ fn stiff_footing_body_sets_the_step_and_says_so() {
             .build()
             .unwrap();
     let dt_soil = base.stable_dt();
-    for (ratio, e) in [("1e4", "1.0e11"), ("1e6", "1.0e13")] {
+    for (ratio, e) in [("1e4", "1.0e12"), ("1e6", "1.0e14")] {
         let s = sets(&[
             ("mesh.divisions", "16"),
             ("body.0.material.young_modulus", e),
