@@ -17,11 +17,16 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 # bridge, and the lean `otm`.
 cargo clippy -p otm-fmu -p otm-ffi --features otm-fmu/bridge,otm-ffi/bridge --all-targets --release -- -D warnings
 cargo clippy -p otm-bridge --no-default-features --all-targets --release -- -D warnings
+# otm-core without its contact feature: it builds, refuses a wall by name and runs a single body.
+cargo clippy -p otm-core --no-default-features --all-targets --release -- -D warnings
 echo "== cargo test (release)"
 mkdir -p target
 set +e
 cargo test --workspace --release --no-fail-fast -- --nocapture > target/test-output.txt 2>&1
 rc=$?
+cargo test -p otm-core --no-default-features --release --test scene_errors -- --nocapture >> target/test-output.txt 2>&1
+rc2=$?
+[ $rc -eq 0 ] && rc=$rc2
 set -e
 grep -E "^(test |     Running|test result)|^(fbar|Tri|Quad|cook|footing|rubber|[a-z_]+:) " target/test-output.txt || true
 if [ $rc -ne 0 ]; then

@@ -19,6 +19,9 @@ struct Case {
     quick: &'static [usize],
     /// The paper's relative error for this case, if it reports one, and where it comes from.
     paper: Option<(f64, &'static str)>,
+    /// Divisions of the second body's mesh per division of the main mesh (its spacing follows the
+    /// soil's: footing_dp_body keeps the footing's nodes matched to the soil's), if any.
+    body_per_division: Option<(usize, usize)>,
 }
 
 const CASES: &[Case] = &[
@@ -27,26 +30,31 @@ const CASES: &[Case] = &[
         full: &[4, 8, 16, 32],
         quick: &[4, 8],
         paper: Some((0.05, "about 95% of the asymptote at 16 divisions")),
+        body_per_division: None,
     },
     Case {
         scene: "footing_vm",
         full: &[10, 20, 40, 80],
         quick: &[10, 20],
         paper: Some((0.0163, "89170 N vs Prandtl 90650 N")),
+        body_per_division: None,
     },
     Case {
         scene: "footing_dp",
         full: &[16, 32, 64],
         quick: &[16],
         paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
+        body_per_division: None,
     },
     Case {
         scene: "footing_dp_body",
-        full: &[16, 32],
+        full: &[16, 32, 64],
         quick: &[],
         paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
+        // 1 m of footing in 8 m of soil: divisions / 8.
+        body_per_division: Some((1, 8)),
     },
-    Case { scene: "taylor_bar", full: &[4, 8, 12], quick: &[4], paper: None },
+    Case { scene: "taylor_bar", full: &[4, 8, 12], quick: &[4], paper: None, body_per_division: None },
 ];
 
 /// One row of the report.
@@ -141,7 +149,10 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             }
         };
         for &d in if quick { case.quick } else { case.full } {
-            let sets = vec![("mesh.divisions".to_string(), d.to_string())];
+            let mut sets = vec![("mesh.divisions".to_string(), d.to_string())];
+            if let Some((num, den)) = case.body_per_division {
+                sets.push(("body.0.mesh.divisions".to_string(), (d * num / den).max(1).to_string()));
+            }
             let scene = Scene::from_file_with(&path, &sets).with_context(|| format!("scene {}", case.scene))?;
             let mut sim = Simulation::new(scene)?;
             eprint!("report: {} divisions {d} ... ", case.scene);

@@ -44,10 +44,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         )?;
     }
     write_atomic(out, &text)?;
-    // The nodes next to it: OUT.nodes.csv with X, Y (reference) and x, y (current) [m].
-    let mut text = String::from("X,Y,x,y\n");
-    for (x0, x) in m.nodes.x0.iter().zip(&m.nodes.x) {
-        writeln!(text, "{},{},{},{}", x0.x, x0.y, x.x, x.y)?;
+    // The nodes next to it: OUT.nodes.csv with X, Y (reference) and x, y (current) [m], mass [kg/m].
+    let mut text = String::from("X,Y,x,y,mass\n");
+    for ((x0, x), mass) in m.nodes.x0.iter().zip(&m.nodes.x).zip(&m.nodes.mass) {
+        writeln!(text, "{},{},{},{},{}", x0.x, x0.y, x.x, x.y, mass)?;
     }
     write_atomic(&format!("{out}.nodes.csv"), &text)?;
     Ok(())

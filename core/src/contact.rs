@@ -32,6 +32,12 @@
 //! prescribed count as infinitely heavy (their support takes the force); prescribed components of
 //! slave nodes are left alone.
 //!
+//! One pass checks only slave nodes against master segments: a master corner can cut into the
+//! slave surface between two slave nodes unseen. A scene that lists a pair twice with the roles
+//! swapped gets the symmetric, two-pass treatment (`footing_dp_body`: the footing's corner on the
+//! soil). A wall is unilateral by default; `Wall::separation = false` holds every node that has
+//! touched it on it (sliding only), the boundary condition of many Taylor bar references.
+//!
 //! A scene without a second body or a wall builds no [`Contact`] and the step does no contact work.
 
 use crate::boundary::TimeLaw;
@@ -51,6 +57,10 @@ pub struct Wall {
     pub law: TimeLaw,
     /// \[s\]
     pub duration: f64,
+    /// Whether a node that has touched the wall may leave it again (unilateral contact, the
+    /// paper's). `false`: no separation; a node that touched stays on the wall and only slides
+    /// (the wall pulls as well as pushes), the boundary condition of many Taylor bar references.
+    pub separation: bool,
 }
 
 impl Wall {
@@ -110,6 +120,8 @@ pub struct Contact {
     /// Master normal accelerations of the current pair (eq. 18).
     am: Vec<Vec2>,
     hits: Vec<Hit>,
+    /// Nodes held on a wall without separation (`Wall::separation = false`): the wall's index + 1, or 0.
+    held: Vec<u32>,
 }
 
 /// One slave node behind a master segment.
@@ -183,6 +195,7 @@ impl Contact {
             den: vec![Vec2::zeros(); n_nodes],
             am: vec![Vec2::zeros(); n_nodes],
             hits: Vec::new(),
+            held: vec![0; n_nodes],
         }
     }
 
@@ -209,7 +222,13 @@ impl Contact {
                     // Only nodes that crossed in this step (or were at most one predicted step
                     // behind): the start of the step must be in front of or near the wall.
                     let g0 = g - (nodes.du[ju] - vw * dt).dot(&n);
-                    if g < 0.0 && (-S_TOL..=1.0 + S_TOL).contains(&s) && g0 > -0.5 * len {
+                    let held = self.held[ju] == *wi as u32 + 1;
+                    if held || (g < 0.0 && (-S_TOL..=1.0 + S_TOL).contains(&s) && g0 > -0.5 * len) {
+                        if !self.walls[*wi].separation {
+                            self.held[ju] = *wi as u32 + 1;
+                        }
+                        // A held node in front of the wall has a negative "penetration": the
+                        // correction pulls it back onto the wall.
                         self.hits.push(Hit {
                             slave: j,
                             k: [u32::MAX; 2],
@@ -455,6 +474,7 @@ mod tests {
             displacement: Vec2::zeros(),
             law: TimeLaw::Constant,
             duration: 1.0,
+            separation: true,
         };
         let mut c =
             Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
@@ -468,6 +488,43 @@ mod tests {
         assert!(x[0].y.abs() < 1e-16, "{:?}", x[0]);
         assert!((du[0].y + 1e-4).abs() < 1e-16);
         assert_eq!(c.last.active, 1);
+    }
+
+    #[test]
+    fn a_wall_without_separation_holds_a_node_that_touched_it() {
+        let wall = Wall {
+            a: Vec2::new(-1.0, 0.0),
+            b: Vec2::new(1.0, 0.0),
+            displacement: Vec2::zeros(),
+            law: TimeLaw::Constant,
+            duration: 1.0,
+            separation: false,
+        };
+        let mut c =
+            Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
+        let dt = 1e-3;
+        let (m, pr) = ([2.0], [[false; 2]]);
+        // Step 1: the node hits the wall and is put on it.
+        let mut x = [Vec2::new(0.2, -1e-4)];
+        let mut du = [Vec2::new(0.1e-4, -2e-4)];
+        let mut v = [Vec2::new(0.01, -0.2)];
+        c.correct(view(&mut x, &mut du, &mut v, &m, &pr), dt, dt);
+        assert!(x[0].y.abs() < 1e-16);
+        // Step 2: it moves away from the wall (and along it): it is pulled back, the slide is kept.
+        let mut x = [Vec2::new(0.21, 3e-5)];
+        let mut du = [Vec2::new(1e-5, 3e-5)];
+        let mut v = [Vec2::new(0.01, 0.03)];
+        c.correct(view(&mut x, &mut du, &mut v, &m, &pr), dt, 2.0 * dt);
+        assert!(x[0].y.abs() < 1e-16, "{:?}", x[0]);
+        assert_eq!(x[0].x, 0.21);
+        assert_eq!(c.last.active, 1);
+        // The same wall with separation lets it go.
+        c.walls[0].separation = true;
+        c.held.iter_mut().for_each(|h| *h = 0);
+        let mut x = [Vec2::new(0.21, 3e-5)];
+        c.correct(view(&mut x, &mut du, &mut v, &m, &pr), dt, 3.0 * dt);
+        assert_eq!(x[0].y, 3e-5);
+        assert_eq!(c.last.active, 0);
     }
 
     #[test]

@@ -20,6 +20,7 @@
 //! and when.
 
 use crate::boundary::{PrescribedMotion, RigidLoad, Traction};
+#[cfg(feature = "contact")]
 use crate::contact::{Contact, NodeView};
 use crate::discretization::Mesh;
 use crate::fbar::{self, Kinematics};
@@ -294,6 +295,7 @@ pub struct Model {
     /// Stable step at the start \[s\].
     pub dt_initial: f64,
     /// Contact (walls, bodies in contact); `None` for a scene with neither: no contact work at all.
+    #[cfg(feature = "contact")]
     pub contact: Option<Contact>,
     kinematics: Kinematics,
     grid: CellGrid,
@@ -419,6 +421,7 @@ impl Model {
             energies: Energies::default(),
             last: StepReport::default(),
             dt_initial: 0.0,
+            #[cfg(feature = "contact")]
             contact: None,
             kinematics,
             grid: CellGrid::default(),
@@ -879,6 +882,7 @@ impl Model {
         }
         // 1b. Contact correction of the prediction (section 2.4, eq. 17-26), only where the scene
         // has a wall or a second body.
+        #[cfg(feature = "contact")]
         if self.contact.is_some() {
             self.contact_phase(dt, t1);
         }
@@ -1154,6 +1158,7 @@ impl Model {
 
     /// The contact phase (section 2.4): corrects the predicted positions, increments and velocities
     /// of the nodes in contact and books the work of the contact forces.
+    #[cfg(feature = "contact")]
     fn contact_phase(&mut self, dt: f64, t1: f64) {
         let Some(c) = self.contact.as_mut() else { return };
         let n = &mut self.nodes;

@@ -23,6 +23,7 @@
 //! The core links no I/O-heavy dependency: nalgebra, serde, toml, rayon and thiserror only.
 
 pub mod boundary;
+#[cfg(feature = "contact")]
 pub mod contact;
 pub mod cosim;
 pub mod discretization;

@@ -171,10 +171,14 @@ impl Tracker {
                 let (lo, hi) = coordinate_range(model, component.index(), *body);
                 hi - lo
             }
+            #[cfg(feature = "contact")]
             ResultKind::WallForce { wall, component, scale } => {
                 scale
                     * model.contact.as_ref().and_then(|c| c.wall_force.get(*wall)).map_or(0.0, |f| f[component.index()])
             }
+            // Unreachable: a scene with a wall does not build without the feature.
+            #[cfg(not(feature = "contact"))]
+            ResultKind::WallForce { .. } => 0.0,
         }
     }
 

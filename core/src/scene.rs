@@ -36,6 +36,7 @@
 //! ```
 
 use crate::boundary::{PrescribedMotion, RigidLoad, TimeLaw, Traction};
+#[cfg(feature = "contact")]
 use crate::contact::{Contact, ContactPair, Master, Wall};
 use crate::discretization::{CellKind, Mesh};
 use crate::integrator::{Model, RemapBeta, Settings, StepError};
@@ -147,9 +148,14 @@ pub struct WallSpec {
     /// \[s\]
     #[serde(default = "d_one")]
     pub duration: f64,
+    /// Whether nodes may leave the wall again. Default true (unilateral contact, section 2.4);
+    /// false: a node that touched the wall stays on it and only slides.
+    #[serde(default = "d_true")]
+    pub separation: bool,
 }
 
 /// Contact of the boundary nodes of body `slave` against the boundary edges of body `master`.
+/// List a pair twice with the roles swapped for a symmetric, two-pass treatment (see `contact`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactSpec {
@@ -1199,13 +1205,27 @@ impl Scene {
             }
         }
         if !self.wall.is_empty() || !self.contact.is_empty() {
-            model.contact = Some(self.build_contact(&boundary, &nbody));
+            #[cfg(feature = "contact")]
+            {
+                model.contact = Some(self.build_contact(&boundary, &nbody));
+            }
+            #[cfg(not(feature = "contact"))]
+            {
+                let _ = (&boundary, &nbody);
+                let key = if self.wall.is_empty() { "contact" } else { "wall" };
+                return Err(SceneError::Key {
+                    key: key.into(),
+                    reason: "this build of otm-core has no contact: enable its cargo feature `contact` (a default)"
+                        .into(),
+                });
+            }
         }
         model.initialize()?;
         Ok(model)
     }
 
     /// Contact pairs: walls against the boundary nodes of their bodies, and body pairs.
+    #[cfg(feature = "contact")]
     fn build_contact(&self, boundary: &[[u32; 2]], nbody: &[u16]) -> Contact {
         // Every node of the slave body is a slave, not only those of the initial boundary: OTM
         // nodes are convected and interior nodes reach the surface under large flow (the Taylor
@@ -1221,6 +1241,7 @@ impl Scene {
                 displacement: Vec2::new(w.displacement[0], w.displacement[1]),
                 law: w.law,
                 duration: w.duration,
+                separation: w.separation,
             });
             let bodies: Vec<usize> = w.bodies.clone().unwrap_or_else(|| (0..=self.body.len()).collect());
             for b in bodies {

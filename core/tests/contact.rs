@@ -163,6 +163,39 @@ fn block_on_rigid_floor_settles_to_the_hydrostatic_reaction() {
     assert!(ymin > -1e-12, "a node went through the floor: {ymin}");
 }
 
+/// The rim of the Taylor bar's foot lifts off a unilateral wall (the paper's contact), as in an
+/// independent axisymmetric F-bar FE computation of the same model (corner 0.23-0.28 mm above the
+/// wall, radius 7.23/7.32/7.34 mm at 5/10/20 elements across); held on the wall without
+/// separation, the boundary condition of the references, the foot stays flat and the radius lands
+/// on the reference (FE: 7.13/7.18/7.20 mm).
+#[test]
+fn taylor_bar_rim_lifts_off_a_unilateral_wall_and_lands_on_the_reference_when_held() {
+    let corner = |m: &otm_core::integrator::Model| {
+        let a = m.nodes.x0.iter().position(|x| (x.x - 3.2e-3).abs() < 1e-12 && x.y.abs() < 1e-12).unwrap();
+        m.nodes.x[a]
+    };
+    let mut runs = Vec::new();
+    for sep in ["true", "false"] {
+        let sets = [("mesh.divisions", "4".into()), ("wall.0.separation", sep.into())];
+        let mut sim = Simulation::new(scene("taylor_bar", &sets)).unwrap();
+        let s = sim.run(|_| {}).unwrap();
+        let (r, l, c) = (value(&s, "mushroom_radius"), value(&s, "final_length"), corner(&sim.model));
+        println!(
+            "taylor_bar divisions=4 separation={sep}: radius {:.3} mm, length {:.3} mm, corner node {:.3} mm above the wall",
+            r * 1e3,
+            l * 1e3,
+            c.y * 1e3
+        );
+        runs.push((r, l, c));
+    }
+    let ((r_u, _, c_u), (r_h, l_h, c_h)) = (runs[0], runs[1]);
+    assert!(c_u.y > 0.1e-3, "the rim lifts off the unilateral wall: corner {c_u:?}");
+    assert!(c_h.y.abs() < 1e-12, "the held corner stays on the wall: {c_h:?}");
+    assert!(r_h < r_u, "the lifted rim reaches further out: {r_u} vs held {r_h}");
+    assert!((r_h / 7.1e-3 - 1.0).abs() < 0.02, "held mushroom radius {r_h}");
+    assert!((l_h / 21.4e-3 - 1.0).abs() < 0.02, "held final length {l_h}");
+}
+
 #[test]
 fn taylor_bar_coarse() {
     let mut sim = Simulation::new(scene("taylor_bar", &[("mesh.divisions", "6".into())])).unwrap();

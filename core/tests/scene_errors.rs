@@ -55,7 +55,11 @@ fn every_shipped_scene_parses_and_builds() {
         if p.extension().is_some_and(|x| x == "toml") {
             let s = Scene::from_file_with(&p, &[("mesh.divisions".into(), "4".into())])
                 .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            s.build().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            if cfg!(feature = "contact") || (s.wall.is_empty() && s.contact.is_empty()) {
+                s.build().unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            } else {
+                assert!(s.build().is_err(), "{}: builds without the contact feature", p.display());
+            }
             n += 1;
         }
     }
@@ -83,4 +87,22 @@ fn at_time_statistic_reads_the_first_step_at_that_time() {
     // A run that ends before the time reports its last value.
     let (value, history) = run("0.05");
     assert_eq!(value, history.last().unwrap().results[1]);
+}
+
+/// Built without contact (`--no-default-features`), a scene with a wall is refused by name, and a
+/// single-body scene runs as before.
+#[cfg(not(feature = "contact"))]
+#[test]
+fn a_build_without_contact_refuses_a_wall_by_name() {
+    let path = format!("{}/../examples/scenes/taylor_bar.toml", env!("CARGO_MANIFEST_DIR"));
+    let e = otm_core::scene::Scene::from_file_with(std::path::Path::new(&path), &[])
+        .unwrap()
+        .build()
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("`wall`") && e.contains("feature `contact`"), "{e}");
+    let path = format!("{}/../examples/scenes/footing_vm.toml", env!("CARGO_MANIFEST_DIR"));
+    let sets = [("mesh.divisions".to_string(), "10".to_string()), ("solver.end_time".to_string(), "0.1".to_string())];
+    let scene = otm_core::scene::Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap();
+    otm_core::run::Simulation::new(scene).unwrap().run(|_| {}).unwrap();
 }
