@@ -188,6 +188,9 @@ pub struct Shape {
     pub lambda: Vec2,
     /// Locality `beta` \[1/m^2\].
     pub beta: f64,
+    /// Locality at the start \[1/m^2\]: `RemapBeta::Reach` never lowers `beta` below
+    /// [`REACH_FLOOR`] times it.
+    pub beta0: f64,
 }
 
 /// Material point state, struct-of-arrays.
@@ -340,6 +343,15 @@ fn cell_beta(x: &[Vec2], idx: &[u32], xp: Vec2, gamma: f64, support_tolerance: f
     (gamma / (h * h)).min(reach_beta(x, idx, xp, support_tolerance))
 }
 
+/// The lowest `beta` that `RemapBeta::Reach` gives a point, as a fraction of its `beta` at the
+/// start: its support may grow to twice its first radius to follow the vertices of its cell. A
+/// vertex further away has left the material (a surface node of the Taylor bar's rim flung 5.7 mm
+/// from the nearest point): reaching it would keep a trace of mass and force on it through the
+/// tail of the LME weights, and the tail pushes a far node ever further (its acceleration grows
+/// with the distance). Where the point then falls outside its neighbours' hull, the LME widening
+/// retry lowers `beta` further.
+pub const REACH_FLOOR: f64 = 0.25;
+
 /// The largest `beta` whose support reaches every vertex of the cell `idx` from `xp` (10% margin).
 fn reach_beta(x: &[Vec2], idx: &[u32], xp: Vec2, support_tolerance: f64) -> f64 {
     let reach = idx.iter().map(|&a| (x[a as usize] - xp).norm()).fold(0.0, f64::max) * 1.1;
@@ -399,7 +411,7 @@ impl Model {
             points.h0.push(h);
             points.remaps.push(0);
             let beta = cell_beta(&mesh.vertices, cell, xc, settings.gamma, settings.support_tolerance);
-            points.shape.push(Shape { beta, ..Default::default() });
+            points.shape.push(Shape { beta, beta0: beta, ..Default::default() });
         }
         points.patch = mesh.patch.clone();
         if materials.iter().any(|m| m.has_history()) {
@@ -587,7 +599,8 @@ impl Model {
                         shape.beta = match settings.remap_beta {
                             // Kept, widened only as far as the cell's vertices have moved away.
                             RemapBeta::Reach => {
-                                shape.beta.min(reach_beta(&nodes.x, &cells[p], x, settings.support_tolerance))
+                                let reach = reach_beta(&nodes.x, &cells[p], x, settings.support_tolerance);
+                                shape.beta.min(reach.max(REACH_FLOOR * shape.beta0))
                             }
                             // beta shrinks with the largest stretch since the last remap (step 6.1.1).
                             RemapBeta::Stretch => {

@@ -13,9 +13,12 @@ exchange, every communication step of size h from t_n:
   2. the new footing settlement u_f(t_n+1) is the FMU's input footing.settlement,
   3. fmi2DoStep(t_n, h): the soil reaches that settlement at t_n+1 (sub-cycled inside),
   4. R_n+1 = footing.reaction.
+The explicit exchange is stable while h is well below the period of the footing mass on the
+soil: with the default scene (E = 100 MPa, so about 2 pi / 140 s) h = 0.01 s diverges and
+h = 0.005 s agrees with h = 0.002 s to 0.2% in R.
 
 usage: python coupled_footing.py [--fmu PATH] [--out history.csv] [--no-plot]
-                                 [--divisions 8] [--stop-time 0.6] [--step 0.01]
+                                 [--divisions 8] [--stop-time 0.6] [--step 0.005]
 The CSV holds t, u_s, v_s, u_f, v_f, R with floats written so that they round-trip.
 tests/tests/fmu_fmpy.rs runs this loop again with the Rust co-simulation and compares.
 """
@@ -60,7 +63,7 @@ def main():
     p.add_argument("--no-plot", action="store_true")
     p.add_argument("--divisions", type=int, default=8)
     p.add_argument("--stop-time", type=float, default=0.6)
-    p.add_argument("--step", type=float, default=0.01)
+    p.add_argument("--step", type=float, default=0.005)
     a = p.parse_args()
 
     md = read_model_description(a.fmu)

@@ -170,7 +170,7 @@ pub static VARIABLES: &[Var] = &[
     ),
     real_par("soil.friction_angle", vr::FRICTION_ANGLE, "deg", 20.0, "Friction angle (Drucker-Prager scenes)"),
     real_par("soil.dilatancy_angle", vr::DILATANCY_ANGLE, "deg", 20.0, "Dilatancy angle (Drucker-Prager scenes)"),
-    real_par("soil.young_modulus", vr::YOUNG_MODULUS, "Pa", 1.0e7, "Young's modulus"),
+    real_par("soil.young_modulus", vr::YOUNG_MODULUS, "Pa", 1.0e8, "Young's modulus"),
     real_par("soil.poisson_ratio", vr::POISSON_RATIO, "", 0.3, "Poisson's ratio"),
     real_par("soil.density", vr::DENSITY, "kg/m3", 2000.0, "Density"),
     real_par("gravity", vr::GRAVITY, "m/s2", 0.0, "Gravity acceleration along -y (0: weightless soil)"),

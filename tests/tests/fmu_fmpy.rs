@@ -164,10 +164,10 @@ fn coupled_example_matches_the_same_loop_in_rust() {
         "--stop-time".as_ref(),
         "0.6".as_ref(),
         "--step".as_ref(),
-        "0.01".as_ref(),
+        "0.005".as_ref(),
     ]);
     let (_, rows) = read_csv(&csv);
-    let h = 0.01;
+    let h = 0.005;
     let mut c = cosim();
     let mut s = [0.0; 4];
     let mut r = c.output("footing.reaction").unwrap();
