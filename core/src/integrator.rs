@@ -114,7 +114,9 @@ impl Default for Settings {
 pub enum RemapBeta {
     /// `beta` kept, and lowered only as far as needed for the support to reach the vertices of
     /// the point's cell as they are now (10% margin), so the point stays inside the hull of its
-    /// neighbours (`beta_{k+1} <= beta_k`). The neighbour list is renewed. (Setting `beta` from
+    /// neighbours (`beta_{k+1} <= beta_k`), but never below [`REACH_FLOOR`] times the point's
+    /// first `beta` (a vertex beyond that has left the material). The neighbour list is renewed.
+    /// (Setting `beta` from
     /// the current spacing by eq. 6 instead makes it grow where the nodes crowd, and the LME
     /// Newton then fails under the rubber block's punch.)
     #[default]
