@@ -13,23 +13,15 @@
 Threads are counted in /proc/self/task.
 """
 
-import ctypes
 import json
 import os
 import sys
 from pathlib import Path
 
-import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-)
-from fmpy.logging import addLoggerProxy
+
+from fmu_common import instantiate
 
 
 def threads():
@@ -54,20 +46,7 @@ class Instance:
     def __init__(self, md, unzip, name):
         self.messages = []
         self.vr = {v.name: v.valueReference for v in md.modelVariables}
-        self.fmu = FMU2Slave(
-            guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name
-        )
-
-        def log(env, iname, status, category, message):
-            self.messages.append((status, category.decode(), message.decode()))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        addLoggerProxy(ctypes.byref(cb))
-        self._cb = cb
-        self.fmu.instantiate(callbacks=cb, loggingOn=True)
+        self.fmu, self._cb = instantiate(md, unzip, name, self.messages)
 
     def init(self, params, stop=None):
         f = self.fmu

@@ -7,25 +7,17 @@ are written into OUTDIR: `steps.csv` (an explicit stepping run, floats printed w
 that they round-trip) and `log_bad_parameter.txt`.
 """
 
-import ctypes
 import sys
 import threading
 import time
 from pathlib import Path
 
-import fmpy
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2LastSuccessfulTime,
-)
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import fmi2LastSuccessfulTime
 from fmpy.validation import validate_fmu
+
+from fmu_common import instantiate
 
 FMU = sys.argv[1]
 OUT = Path(sys.argv[2])
@@ -47,26 +39,8 @@ class Master:
     def __init__(self, **params):
         Master.count += 1
         self.messages = []
-        self.fmu = FMU2Slave(
-            guid=md.guid,
-            unzipDirectory=UNZIP,
-            modelIdentifier=md.coSimulation.modelIdentifier,
-            instanceName=f"soil{Master.count}",
-        )
-        self.fmu.instantiate(callbacks=self._callbacks(), loggingOn=True)
+        self.fmu, self._cb = instantiate(md, UNZIP, f"soil{Master.count}", self.messages)
         self.params = dict(params)
-
-    def _callbacks(self):
-        def log(env, name, status, category, message):
-            self.messages.append((status, category.decode(), message.decode()))
-
-        cb = fmi2CallbackFunctions()
-        cb.logger = fmi2CallbackLoggerTYPE(log)
-        cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(fmpy.calloc)
-        cb.freeMemory = fmi2CallbackFreeMemoryTYPE(fmpy.free)
-        addLoggerProxy(ctypes.byref(cb))
-        self._cb = cb  # keep alive
-        return cb
 
     def init(self, start=0.0):
         f = self.fmu
