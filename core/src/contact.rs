@@ -466,18 +466,22 @@ mod tests {
         NodeView { x, du, v_pred: v, mass: m, prescribed: pr }
     }
 
-    #[test]
-    fn rigid_wall_removes_penetration() {
+    /// A fixed frictionless floor y = 0 from x = -1 to 1 against the single node 0.
+    fn floor(separation: bool) -> Contact {
         let wall = Wall {
             a: Vec2::new(-1.0, 0.0),
             b: Vec2::new(1.0, 0.0),
             displacement: Vec2::zeros(),
             law: TimeLaw::Constant,
             duration: 1.0,
-            separation: true,
+            separation,
         };
-        let mut c =
-            Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
+        Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1)
+    }
+
+    #[test]
+    fn rigid_wall_removes_penetration() {
+        let mut c = floor(true);
         let dt = 1e-3;
         let mut x = [Vec2::new(0.2, -1e-4)];
         let mut du = [Vec2::new(0.0, -2e-4)];
@@ -492,16 +496,7 @@ mod tests {
 
     #[test]
     fn a_wall_without_separation_holds_a_node_that_touched_it() {
-        let wall = Wall {
-            a: Vec2::new(-1.0, 0.0),
-            b: Vec2::new(1.0, 0.0),
-            displacement: Vec2::zeros(),
-            law: TimeLaw::Constant,
-            duration: 1.0,
-            separation: false,
-        };
-        let mut c =
-            Contact::new(vec![wall], vec![ContactPair { master: Master::Wall(0), slaves: vec![0], friction: 0.0 }], 1);
+        let mut c = floor(false);
         let dt = 1e-3;
         let (m, pr) = ([2.0], [[false; 2]]);
         // Step 1: the node hits the wall and is put on it.

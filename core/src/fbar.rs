@@ -40,7 +40,9 @@ pub fn patch_jacobians(patch: &[u32], vol: &[f64], vol0: &[f64], v_patch: &mut [
 /// Per-point F-bar Jacobians that keep the patch volume consistent with plastic dilatancy,
 /// written into `jpt` (one per point): `J*_i = Jbar (J^p_i / <J^p>)`, with `J^p_i = det F^p_i`
 /// (the plastic volume ratio of the point) and `<J^p> = sum V_i J^p_i / sum V_i` its reference-
-/// volume average over the patch (`jp_patch`, scratch, one per patch).
+/// volume average over the patch. With `Jbar = v_patch / sum V_i` (eq. 12) the reference volumes
+/// cancel: `J*_i = v_patch J^p_i / sum V_i J^p_i`. `v_patch` is the current volume of every patch
+/// (as [`patch_jacobians`] leaves it in its scratch), `jp_patch` scratch of the same length.
 ///
 /// Why: eq. 13 gives every point of a patch the total volume ratio `Jbar`. A point whose plastic
 /// flow dilates (Drucker-Prager with `psi > 0`) then sees its elastic volume `Jbar / J^p_i`, and so
@@ -55,20 +57,17 @@ pub fn point_jacobians(
     patch: &[u32],
     vol0: &[f64],
     jp: &[f64],
-    jbar: &[f64],
+    v_patch: &[f64],
     jp_patch: &mut [f64],
-    v0_patch: &mut [f64],
     jpt: &mut [f64],
 ) {
     jp_patch.iter_mut().for_each(|v| *v = 0.0);
-    v0_patch.iter_mut().for_each(|v| *v = 0.0);
     for ((&p, &v0), &j) in patch.iter().zip(vol0).zip(jp) {
         jp_patch[p as usize] += v0 * j;
-        v0_patch[p as usize] += v0;
     }
     for ((out, &p), &j) in jpt.iter_mut().zip(patch).zip(jp) {
         let p = p as usize;
-        *out = jbar[p] * j * v0_patch[p] / jp_patch[p];
+        *out = v_patch[p] * j / jp_patch[p];
     }
 }
 
@@ -111,16 +110,17 @@ mod tests {
         let patch = [0, 0, 1];
         let vol0 = [1.0, 3.0, 2.0];
         let jp = [1.1, 1.0, 1.3];
-        let jbar = [1.2, 0.9];
-        let (mut a, mut b, mut out) = ([0.0; 2], [0.0; 2], [0.0; 3]);
-        point_jacobians(&patch, &vol0, &jp, &jbar, &mut a, &mut b, &mut out);
+        // Current patch volumes for Jbar = 1.2 and 0.9 (reference volumes 4 and 2).
+        let v_patch = [4.8, 1.8];
+        let (mut a, mut out) = ([0.0; 2], [0.0; 3]);
+        point_jacobians(&patch, &vol0, &jp, &v_patch, &mut a, &mut out);
         // The patch volume is kept ...
         assert!((vol0[0] * out[0] + vol0[1] * out[1] - 1.2 * 4.0).abs() < 1e-14);
         // ... and split so that the elastic volume ratio J*/J^p is the same at every point.
         assert!((out[0] / jp[0] - out[1] / jp[1]).abs() < 1e-14);
         // A patch of one point, or no plastic dilation: J* = Jbar.
         assert!((out[2] - 0.9).abs() < 1e-15);
-        point_jacobians(&patch, &vol0, &[1.0; 3], &jbar, &mut a, &mut b, &mut out);
+        point_jacobians(&patch, &vol0, &[1.0; 3], &v_patch, &mut a, &mut out);
         assert_eq!(out, [1.2, 1.2, 0.9]);
     }
 

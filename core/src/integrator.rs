@@ -305,6 +305,7 @@ pub struct Model {
     kinematics: Kinematics,
     grid: CellGrid,
     jbar: Vec<f64>,
+    /// Current volume of every patch (left by `fbar::patch_jacobians`).
     vpatch: Vec<f64>,
     /// Per-point F-bar Jacobian (see `fbar::point_jacobians`).
     jpt: Vec<f64>,
@@ -993,9 +994,8 @@ impl Model {
                 &self.points.patch,
                 &self.points.vol0,
                 &self.jp,
-                &self.jbar,
+                &self.vpatch,
                 &mut self.jp_patch,
-                &mut self.vpatch,
                 &mut self.jpt,
             );
         }
