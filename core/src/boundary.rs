@@ -106,55 +106,73 @@ impl RigidBase {
     /// Add the base's forces at base height `yb` to `f` and the Gershgorin row sums of its
     /// penalty (`k int N_a dx` over the edges' parts inside the base) to `rows`, for nodes at `x`.
     pub fn add_forces(&self, x: &[Vec2], yb: f64, f: &mut [Vec2], rows: &mut [f64]) {
-        let (lo, hi) = (self.x[0].min(self.x[1]), self.x[0].max(self.x[1]));
-        let k = self.stiffness;
         for &[a, c] in &self.edges {
             let (a, c) = (a as usize, c as usize);
-            let (xa, xc) = (x[a], x[c]);
-            let dx = xc.x - xa.x;
-            if dx.abs() <= 1e-12 * (hi - lo) {
-                continue; // an edge standing upright has no width under a flat base
-            }
-            // Part of the edge inside [lo, hi], as parameters s of x(s) = xa + s (xc - xa).
-            let (s_lo, s_hi) = ((lo - xa.x) / dx, (hi - xa.x) / dx);
-            let (s0, s1) = (s_lo.min(s_hi).max(0.0), s_lo.max(s_hi).min(1.0));
-            if s1 <= s0 {
-                continue;
-            }
-            let w = dx.abs();
-            // Row sums: k int N dx over the part inside the base, touching or not.
-            let (i0, i1) = (s1 - s0, 0.5 * (s1 * s1 - s0 * s0));
-            rows[a] += k * w * (i0 - i1);
-            rows[c] += k * w * i1;
-            // Penetration pen(s) = y(s) - yb, linear; keep the part where it is positive.
-            let (pa, pc) = (xa.y - yb, xc.y - yb);
-            let (mut t0, mut t1) = (s0, s1);
-            if pa <= 0.0 && pc <= 0.0 {
-                continue;
-            } else if pa <= 0.0 || pc <= 0.0 {
-                let r = pa / (pa - pc);
-                if pa <= 0.0 {
-                    t0 = t0.max(r);
-                } else {
-                    t1 = t1.min(r);
-                }
-                if t1 <= t0 {
-                    continue;
-                }
-            }
-            // Two-point Gauss on [t0, t1]: exact for the product of two linear functions.
-            let (m, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
-            let g = h / 3f64.sqrt();
-            let (mut fa, mut fc) = (0.0, 0.0);
-            for s in [m - g, m + g] {
-                let q = k * (pa + s * (pc - pa)) * w * h;
-                fa += q * (1.0 - s);
-                fc += q * s;
-            }
-            f[a].y -= fa;
-            f[c].y -= fc;
+            let Some(e) = self.edge_force(x[a], x[c], yb) else { continue };
+            rows[a] += e.rows[0];
+            rows[c] += e.rows[1];
+            f[a].y -= e.force[0];
+            f[c].y -= e.force[1];
         }
     }
+
+    /// The penalty of one surface edge from `xa` to `xc` against the base at height `yb`: the
+    /// downward forces on its two nodes and their Gershgorin rows; `None` where the edge has no
+    /// part inside the base's width.
+    pub fn edge_force(&self, xa: Vec2, xc: Vec2, yb: f64) -> Option<EdgeForce> {
+        let (lo, hi) = (self.x[0].min(self.x[1]), self.x[0].max(self.x[1]));
+        let k = self.stiffness;
+        let dx = xc.x - xa.x;
+        if dx.abs() <= 1e-12 * (hi - lo) {
+            return None; // an edge standing upright has no width under a flat base
+        }
+        // Part of the edge inside [lo, hi], as parameters s of x(s) = xa + s (xc - xa).
+        let (s_lo, s_hi) = ((lo - xa.x) / dx, (hi - xa.x) / dx);
+        let (s0, s1) = (s_lo.min(s_hi).max(0.0), s_lo.max(s_hi).min(1.0));
+        if s1 <= s0 {
+            return None;
+        }
+        let w = dx.abs();
+        // Row sums: k int N dx over the part inside the base, touching or not.
+        let (i0, i1) = (s1 - s0, 0.5 * (s1 * s1 - s0 * s0));
+        let mut out = EdgeForce { rows: [k * w * (i0 - i1), k * w * i1], force: [0.0; 2] };
+        // Penetration pen(s) = y(s) - yb, linear; keep the part where it is positive.
+        let (pa, pc) = (xa.y - yb, xc.y - yb);
+        let (mut t0, mut t1) = (s0, s1);
+        if pa <= 0.0 && pc <= 0.0 {
+            return Some(out);
+        } else if pa <= 0.0 || pc <= 0.0 {
+            let r = pa / (pa - pc);
+            if pa <= 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t1 <= t0 {
+                return Some(out);
+            }
+        }
+        // Two-point Gauss on [t0, t1]: exact for the product of two linear functions.
+        let (m, h) = (0.5 * (t0 + t1), 0.5 * (t1 - t0));
+        let g = h / 3f64.sqrt();
+        let (mut fa, mut fc) = (0.0, 0.0);
+        for s in [m - g, m + g] {
+            let q = k * (pa + s * (pc - pa)) * w * h;
+            fa += q * (1.0 - s);
+            fc += q * s;
+        }
+        out.force = [fa, fc];
+        Some(out)
+    }
+}
+
+/// What one surface edge gets from a [`RigidBase`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EdgeForce {
+    /// Gershgorin row sums of its two nodes \[N/m^2\].
+    pub rows: [f64; 2],
+    /// Downward force on its two nodes \[N/m\] (the base pushes along -y).
+    pub force: [f64; 2],
 }
 
 /// A rigid load-controlled footing: its nodes move together along `component` (one rigid degree

@@ -39,6 +39,7 @@
 use crate::boundary::TimeLaw;
 pub use crate::footing::Footing;
 use crate::integrator::{Model, StepError};
+use crate::quasi_static::Mode;
 use crate::scene::{Control, Scene, SceneError};
 use std::path::Path;
 use thiserror::Error;
@@ -54,6 +55,9 @@ pub const OUTPUTS: &[&str] = &[
     "solver.substeps",
     "solver.stable_dt",
     "solver.kinetic_to_internal",
+    "solver.iterations",
+    "solver.residual",
+    "footing.stiffness",
 ];
 
 /// Field names accepted by [`CoSim::field_len`] and [`CoSim::copy_field`].
@@ -153,7 +157,11 @@ impl CoSim {
         d.displacement = u_start;
         d.load = f_start;
         let model = driven.build()?;
+        let mut model = model;
         let footing = Footing::of(&scene, &model).map_err(CoSimError::Footing)?;
+        if footing.control == Control::Displacement {
+            model.tangent_of = Some(footing.index);
+        }
         let u0 = match footing.control {
             Control::Displacement => -u_start,
             Control::Load => footing.whole_load(f_start),
@@ -238,6 +246,39 @@ impl CoSim {
         }
         let (u0, u1) = (self.state.input_now, self.state.input_next);
         let span = t_target - t0;
+        if self.scene.solver.mode == Mode::QuasiStatic {
+            // One increment to the input at t_target, cut where Newton needs it (the input is then
+            // interpolated linearly over the advance, as the substeps of the dynamic mode see it).
+            let f = self.footing.clone();
+            let st = &mut self.state;
+            let set = |m: &mut Model, t: f64| {
+                let u = u0 + (u1 - u0) * ((t - t0) / span);
+                match f.control {
+                    Control::Displacement => {
+                        let p = &mut m.prescribed[f.index];
+                        p.law = TimeLaw::Constant;
+                        p.amplitude = -u;
+                    }
+                    Control::Load => {
+                        let r = &mut m.rigid[f.index];
+                        r.law = TimeLaw::Constant;
+                        r.force = f.modelled_force(u);
+                    }
+                }
+            };
+            match st.model.advance_quasi_static(t_target, set) {
+                Ok(rep) => {
+                    st.substeps = rep.sub_increments as u64;
+                    st.model.time = t_target;
+                    st.input_now = u1;
+                    return Ok(());
+                }
+                Err(e) => {
+                    st.failed = Some(e.to_string());
+                    return Err(e.into());
+                }
+            }
+        }
         let max_steps = self.scene.solver.max_steps;
         let dt_fixed = self.scene.solver.dt;
         let f = &self.footing;
@@ -335,8 +376,28 @@ impl CoSim {
             "solver.substeps" => self.state.substeps as f64,
             "solver.stable_dt" => m.stable_dt(),
             "solver.kinetic_to_internal" => m.energies.kinetic_to_internal(),
+            "solver.iterations" => m.qs.iterations as f64,
+            "solver.residual" => m.qs.residual,
+            "footing.stiffness" => self.footing_stiffness(),
             _ => return Err(CoSimError::UnknownOutput { name: name.into() }),
         })
+    }
+
+    /// `d footing.reaction / d footing.displacement` \[N/m per m, whole footing\] of the last
+    /// quasi-static advance, from the converged tangent (a rigid base: the secant of the last
+    /// advance); NaN in dynamic mode (the explicit solver has no tangent) and before the first
+    /// advance.
+    pub fn footing_stiffness(&self) -> f64 {
+        let m = &self.state.model;
+        if self.scene.solver.mode != Mode::QuasiStatic {
+            return f64::NAN;
+        }
+        let k = match self.footing.control {
+            Control::Displacement => m.qs.stiffness,
+            Control::Load if self.footing.index == 0 => m.qs.rigid_stiffness,
+            Control::Load => f64::NAN,
+        };
+        self.footing.halves * k
     }
 
     /// Number of values of a field (see [`FIELDS`]): positions are interleaved x, y.

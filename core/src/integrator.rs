@@ -27,6 +27,7 @@ use crate::fbar::{self, Kinematics};
 use crate::lme::{self, LmeError, LmeParams, LmePath};
 use crate::material::{Material, MaterialError, MaterialModel, PlasticHistory, UpdateInput};
 use crate::neighbors::{support_radius, CellGrid};
+use crate::quasi_static::{IncrementReport, Mode, Newton};
 use crate::{Mat3, Vec2};
 use rayon::prelude::*;
 use thiserror::Error;
@@ -108,6 +109,11 @@ pub struct Settings {
     /// the ring `2 pi r A`, the hoop stress term `sigma_thetatheta N_a / r` in the radial internal
     /// force, F-bar with the 3D exponent 1/3 (eq. 13). Default false (plane strain).
     pub axisymmetric: bool,
+    /// Explicit dynamics (default) or load increments driven to equilibrium
+    /// ([`crate::quasi_static`]).
+    pub mode: Mode,
+    /// Newton settings of the quasi-static mode.
+    pub newton: Newton,
 }
 
 impl Default for Settings {
@@ -129,6 +135,8 @@ impl Default for Settings {
             stabilization: 0.0,
             volumetric_stabilization: VOLUMETRIC_STABILIZATION,
             axisymmetric: false,
+            mode: Mode::Dynamic,
+            newton: Newton::default(),
         }
     }
 }
@@ -174,6 +182,8 @@ pub enum StepError {
     StepCollapse { step: u64, time: f64, dt_stable: f64, dt_initial: f64 },
     #[error("invalid time step {dt:e} s: must be finite and > 0")]
     InvalidTimeStep { dt: f64 },
+    #[error("quasi-static increment {step} to t = {time:.6e} s: no equilibrium found ({reason}; residual {residual:.3e} after {iterations} iterations, and {cuts} halvings of the increment did not help); the last equilibrium is at t = {last_time:.6e} s (under load control: a load above the capacity)")]
+    NoEquilibrium { step: u64, time: f64, last_time: f64, iterations: u32, residual: f64, cuts: u32, reason: String },
 }
 
 /// Nodal state, struct-of-arrays.
@@ -358,6 +368,16 @@ pub struct Model {
     /// Force of the rigid bases on every node (see [`crate::boundary::RigidBase`]) \[N/m\];
     /// empty without a base.
     base_f: Vec<Vec2>,
+    /// What the last quasi-static advance did (default before the first).
+    pub qs: IncrementReport,
+    /// Length of the last converged quasi-static increment \[s\] (0 before the first): the
+    /// secant predictor of the next one scales `nodes.du` by it.
+    pub(crate) qs_last_dt: f64,
+    /// The prescribed motion whose `dR/du` the quasi-static mode reports
+    /// ([`IncrementReport::stiffness`]); `None` (default): none. A co-simulation sets its footing.
+    pub tangent_of: Option<usize>,
+    /// The quasi-static mode's symbolic factorisation, kept while the tangent's pattern holds.
+    pub(crate) qs_symbolic: Option<crate::quasi_static::SymbolicCache>,
 }
 
 /// Nodal spacing of a cell for `beta = gamma / h^2`: the shortest edge \[m\]. On stretched cells
@@ -488,6 +508,15 @@ impl Model {
             row_sum: vec![0.0; nn],
             dt_stable: 0.0,
             dt_limit_node: 0,
+            qs_last_dt: 0.0,
+            tangent_of: None,
+            qs_symbolic: None,
+            qs: IncrementReport {
+                stiffness: f64::NAN,
+                rigid_stiffness: f64::NAN,
+                motion_u: f64::NAN,
+                ..Default::default()
+            },
         };
         model.stab_k = (0..np)
             .map(|p| {
@@ -884,6 +913,67 @@ impl Model {
                 n.a[a as usize][c] = acc;
             }
         }
+    }
+
+    /// F-bar kinematics of the model (plane strain or 3D-like).
+    pub(crate) fn kinematics(&self) -> Kinematics {
+        self.kinematics
+    }
+
+    /// `G A_c / h_c^2` of cell `p` (the cell stabilisation's stiffness before `eps_s`).
+    pub(crate) fn stab_stiffness(&self, p: usize) -> f64 {
+        self.stab_k.get(p).copied().unwrap_or(0.0)
+    }
+
+    /// Whether a prescribed motion has a rigid base.
+    pub(crate) fn has_base(&self) -> bool {
+        !self.base_f.is_empty()
+    }
+
+    /// After a converged quasi-static increment has moved the nodes and points: the F-bar state
+    /// of the new configuration, the clock, Algorithm 2's remapping (`flags`) and LME update at the
+    /// new positions, and the masses (and explicit forces) of the new configuration. Returns the
+    /// remapped points and Nelder-Mead rescues.
+    pub(crate) fn after_increment(&mut self, flags: Vec<bool>, t1: f64) -> Result<(usize, usize), StepError> {
+        for (j, (v, v0)) in self.jac.iter_mut().zip(self.points.vol.iter().zip(&self.points.vol0)) {
+            *j = v / v0;
+        }
+        if self.settings.fbar {
+            fbar::patch_jacobians(
+                &self.points.patch,
+                &self.points.vol,
+                &self.points.vol0,
+                &mut self.vpatch,
+                &mut self.jbar,
+            );
+            for (j, h) in self.jp.iter_mut().zip(&self.points.hist) {
+                *j = h.fp.determinant();
+            }
+            fbar::point_jacobians(
+                &self.points.patch,
+                &self.points.vol0,
+                &self.jp,
+                &self.vpatch,
+                &mut self.jp_patch,
+                &mut self.jpt,
+            );
+        }
+        self.remap_flag = flags;
+        self.time = t1;
+        self.step += 1;
+        let r = self.shape_functions(false)?;
+        self.m_prev.copy_from_slice(&self.nodes.mass);
+        self.assemble();
+        Ok(r)
+    }
+
+    /// Reactions of a quasi-static state: `f_int - f_ext` on the supports (no inertia).
+    pub(crate) fn set_quasi_static_reaction(&mut self) {
+        self.nodes.a.iter_mut().for_each(|a| *a = Vec2::zeros());
+        self.update_reaction();
+        self.reaction_prev.copy_from_slice(&self.nodes.reaction);
+        self.f_int_prev.copy_from_slice(&self.nodes.f_int);
+        self.f_ext_prev.copy_from_slice(&self.nodes.f_ext);
     }
 
     fn update_reaction(&mut self) {

@@ -15,12 +15,14 @@
 //! | [`footing`] | the footing of a scene: control, settlement, whole-footing reaction | section 4 |
 //! | [`contact`] | node-based master-slave contact, Coulomb friction, rigid walls | eq. 17-26 |
 //! | [`integrator`] | explicit Newmark central difference, stable step, the OTM step | eq. 16, Algorithm 2 |
+//! | [`quasi_static`] | load increments driven to equilibrium: Newton, consistent tangent, sparse LU | |
 //! | [`observe`] | energies, reactions, quantities of interest | |
 //! | [`scene`] | the TOML scene description and its validation | |
 //!
 //! All quantities are SI. Plane strain keeps 3x3 tensors with `F[(2,2)] = 1`.
 //!
-//! The core links no I/O-heavy dependency: nalgebra, serde, toml, rayon and thiserror only.
+//! The core links no I/O-heavy dependency: nalgebra, serde, toml, rayon, thiserror and faer (the
+//! sparse LU of the quasi-static mode) only.
 
 pub mod boundary;
 #[cfg(feature = "contact")]
@@ -35,6 +37,7 @@ pub mod lme;
 pub mod material;
 pub mod neighbors;
 pub mod observe;
+pub mod quasi_static;
 pub mod run;
 pub mod scene;
 

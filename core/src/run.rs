@@ -3,6 +3,7 @@
 
 use crate::integrator::{Model, StepError};
 use crate::observe::{ResultValue, Tracker};
+use crate::quasi_static::Mode;
 use crate::scene::{Scene, SceneError};
 use serde::Serialize;
 use std::ops::ControlFlow;
@@ -105,6 +106,10 @@ impl Simulation {
         let start = Instant::now();
         let end = self.scene.solver.end_time;
         let every = self.scene.output.history_every;
+        // Quasi-static: `solver.increments` equal increments of time; every one is recorded (a
+        // cut increment counts once: the model's step counts increments, not attempts).
+        let quasi_static = self.scene.solver.mode == Mode::QuasiStatic;
+        let n_inc = self.scene.solver.increments.max(1);
         let result = loop {
             if self.model.time >= end * (1.0 - 1e-12) {
                 break Ok(());
@@ -112,16 +117,25 @@ impl Simulation {
             if self.model.step >= self.scene.solver.max_steps {
                 break Err(RunError::MaxSteps(self.scene.solver.max_steps));
             }
-            let dt_stable = self.model.stable_dt();
-            let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - self.model.time);
-            if let Err(e) = self.model.step_dt(dt) {
-                break Err(e.into());
+            if quasi_static {
+                // Increment k of n ends at k end / n (exactly at the end for the last).
+                let k = ((self.model.time / end * n_inc as f64).round() as u64 + 1).min(n_inc as u64);
+                let t1 = if k >= n_inc as u64 { end } else { end * k as f64 / n_inc as f64 };
+                if let Err(e) = self.model.advance_quasi_static(t1, |_, _| {}) {
+                    break Err(e.into());
+                }
+            } else {
+                let dt_stable = self.model.stable_dt();
+                let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - self.model.time);
+                if let Err(e) = self.model.step_dt(dt) {
+                    break Err(e.into());
+                }
             }
             let last = self.model.time >= end * (1.0 - 1e-12);
             for t in &mut self.trackers {
                 t.observe(&self.model, last);
             }
-            if last || (every > 0 && self.model.step.is_multiple_of(every)) {
+            if last || quasi_static || (every > 0 && self.model.step.is_multiple_of(every)) {
                 self.record();
             }
             if progress(&self.model).is_break() {

@@ -45,6 +45,7 @@ use crate::material::drucker_prager::{DpFit, DruckerPrager};
 use crate::material::j2::J2;
 use crate::material::neo_hookean::NeoHookean;
 use crate::material::{Material, MaterialError, MaterialModel};
+use crate::quasi_static::{Mode, Newton};
 use crate::Vec2;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -453,6 +454,29 @@ pub struct SolverSpec {
     /// `plane_strain` (default) or `axisymmetric`.
     #[serde(default)]
     pub kinematics: KinematicsSpec,
+    /// `dynamic` (default: explicit dynamics in physical time) or `quasi_static` (load
+    /// increments driven to equilibrium, [`crate::quasi_static`]).
+    #[serde(default)]
+    pub mode: Mode,
+    /// Quasi-static mode: equal time increments of the scene's laws over `end_time`. Default 20.
+    #[serde(default = "d_increments")]
+    pub increments: u32,
+    /// Quasi-static mode: relative residual of equilibrium (see `Newton::tolerance`). Default 1e-6.
+    #[serde(default = "d_tolerance")]
+    pub tolerance: f64,
+    /// Quasi-static mode: Newton iterations before an increment is cut. Default 25.
+    #[serde(default = "d_max_iterations")]
+    pub max_iterations: u32,
+}
+
+fn d_increments() -> u32 {
+    20
+}
+fn d_tolerance() -> f64 {
+    Newton::default().tolerance
+}
+fn d_max_iterations() -> u32 {
+    Newton::default().max_iterations
 }
 
 fn d_gamma() -> f64 {
@@ -1021,6 +1045,40 @@ impl Scene {
         if !(s.stabilization.is_finite() && s.stabilization >= 0.0) {
             return Err(invalid("solver.stabilization", s.stabilization, "must be finite and >= 0"));
         }
+        if s.mode == Mode::QuasiStatic {
+            if s.increments == 0 {
+                return Err(invalid("solver.increments", s.increments, "must be >= 1"));
+            }
+            if !(s.tolerance.is_finite() && s.tolerance > 0.0 && s.tolerance < 1.0) {
+                return Err(invalid("solver.tolerance", s.tolerance, "must be finite and in (0, 1)"));
+            }
+            if s.max_iterations == 0 {
+                return Err(invalid("solver.max_iterations", s.max_iterations, "must be >= 1"));
+            }
+            let refuse = |key: &str, why: &str| SceneError::Key {
+                key: key.into(),
+                reason: format!("solver.mode = \"quasi_static\" {why}"),
+            };
+            let v = &self.initial;
+            if v.velocity != [0.0, 0.0]
+                || v.axial_mode_amplitude != 0.0
+                || self.body.iter().any(|b| b.velocity.is_some_and(|v| v != [0.0, 0.0]))
+            {
+                return Err(refuse("initial", "has no inertia, so initial velocities have no meaning (an impact such as the Taylor bar is dynamic)"));
+            }
+            if !self.wall.is_empty() {
+                return Err(refuse(
+                    "wall",
+                    "does not handle contact with rigid walls yet: run this scene in dynamic mode",
+                ));
+            }
+            if !self.contact.is_empty() {
+                return Err(refuse(
+                    "contact",
+                    "does not handle contact between bodies yet: run this scene in dynamic mode",
+                ));
+            }
+        }
         if !(s.volumetric_stabilization.is_finite() && s.volumetric_stabilization >= 0.0) {
             return Err(invalid(
                 "solver.volumetric_stabilization",
@@ -1172,6 +1230,8 @@ impl Scene {
             stabilization: s.stabilization,
             volumetric_stabilization: s.volumetric_stabilization,
             axisymmetric: s.kinematics == KinematicsSpec::Axisymmetric,
+            mode: s.mode,
+            newton: Newton { tolerance: s.tolerance, max_iterations: s.max_iterations, ..Newton::default() },
             ..Settings::default()
         }
     }

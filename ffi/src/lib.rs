@@ -430,7 +430,10 @@ pub unsafe extern "C" fn otm_advance(h: *mut OtmHandle, t_target: f64) -> OtmSta
 /// "footing.reaction" [N/m, whole footing per unit length (both halves of a half model),
 /// positive when the soil pushes the footing up], "footing.displacement" [m, positive down],
 /// "soil.max_plastic_strain" [1], "solver.substeps" (substeps of the last advance),
-/// "solver.stable_dt" [s], "solver.kinetic_to_internal" [1]. `*out` is untouched on error.
+/// "solver.stable_dt" [s], "solver.kinetic_to_internal" [1]; in quasi-static mode
+/// (`solver.mode = "quasi_static"`) "solver.iterations" and "solver.residual" of the last advance
+/// and "footing.stiffness" [N/m per m, d reaction / d settlement, NaN in dynamic mode].
+/// `*out` is untouched on error.
 ///
 /// # Safety
 /// `h` is NULL or a live handle; `name` is NULL or a NUL-terminated string; `out` is NULL or

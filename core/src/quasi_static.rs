@@ -1,0 +1,1216 @@
+//! Quasi-static solution: every load increment driven to equilibrium by Newton's method.
+//!
+//! The explicit step of [`crate::integrator`] answers a static question by dynamics in physical
+//! time; this module answers it at the speed of equilibrium. An increment from `t_n` to `t_{n+1}`
+//! (the scene law, or a co-simulation input, at `t_{n+1}`) is solved in an updated Lagrangian frame
+//! on the configuration `n`, with the LME functions of Algorithm 2 held at `x_p^n` within the
+//! increment, exactly as one explicit step holds them:
+//!
+//! * kinematics: `l_p = sum_a du_a (x) grad N_a(x_p^n)`, `dF = I + l_p` (hoop `dF33 = r_{n+1} / r_n`
+//!   in axisymmetry), `F_{n+1} = dF F_n` (Algorithm 2 step 3), F-bar over the patches (eq. 11-13);
+//! * stress: the material update from the history at `n` ([`crate::material::Material::update`]),
+//!   with the increment's physical duration for Perzyna's rate;
+//! * forces: `f_a = sum_p V0_p J_p sigma~_p dF^-T grad N_a(x_p^n)`, i.e. `v sigma~ grad N_a(x_p^{n+1})`
+//!   with the gradients of the moved functions (`grad_{n+1} = dF^-T grad_n`), `sigma~` the F-bar
+//!   stress of [`crate::integrator::Model`]'s assembly (pressure on the point's own volume), plus
+//!   the hoop term, the cell stabilisation and a rigid base's penalty;
+//! * equilibrium: `f_int - f_ext = 0` on every free component; inertia is left out (gravity,
+//!   tractions and rigid loads stay as loads). Mass-proportional damping has no meaning here and
+//!   is not applied.
+//!
+//! The tangent is consistent: the material tangent of every point comes from forward differences
+//! of its own update (4 to 6 extra updates per point and iteration: the in-plane `l`, the hoop
+//! stretch, the patch Jacobian), and the rest (the F-bar coupling of a patch, the push-forward of
+//! the gradients, the hoop term, the stabilisation, the base penalty) is differentiated exactly.
+//! Differencing the material keeps every model of [`crate::material`] (return mappings of J2 and
+//! Drucker-Prager, Perzyna, Neo-Hookean) on one code path; its error is about 1e-7 of the tangent,
+//! so Newton stays quadratic to the tolerances used here (checked against central differences of
+//! the residual in this module's tests).
+//!
+//! The linear systems are solved by faer's sparse LU (partial pivoting; the F-bar and
+//! non-associated Drucker-Prager tangents are not symmetric), sequentially. The symbolic
+//! factorisation (COLAMD ordering) is kept from one increment to the next while the pattern holds
+//! (no remap changed a support). A modified Newton that keeps the numeric factorisation while the
+//! residual falls fourfold per iteration saved 4% on footing_vm at 30 divisions: not kept.
+//!
+//! After convergence the increment is committed and Algorithm 2's remapping and LME update run at
+//! the new positions, as between two explicit steps. An increment that does not converge is cut
+//! in half (the state is untouched by a failed attempt), up to [`Newton::max_cuts`] times; then it
+//! stops with [`StepError::NoEquilibrium`], naming the load time and the last equilibrium. A load
+//! above the soil's capacity under load control ends there, never in an endless loop.
+
+use crate::fbar;
+use crate::integrator::{Model, StepError, StepReport};
+use crate::material::{Material, MaterialError, PlasticHistory, UpdateInput};
+use crate::{Mat3, Vec2};
+use faer::prelude::*;
+use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
+use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use rayon::prelude::*;
+
+/// How a run advances in time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Explicit dynamics in physical time (Algorithm 2). The default.
+    #[default]
+    Dynamic,
+    /// Load increments driven to equilibrium by Newton's method (this module).
+    QuasiStatic,
+}
+
+/// Newton settings of the quasi-static mode.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Newton {
+    /// Convergence: `|f_int - f_ext|` on the free components, over the larger of `|f_ext|` and
+    /// `|f_int|` on all components (reactions included), at most this; and the last correction at
+    /// most `sqrt(tolerance)` of the increment's displacement (or the residual 1e-2 of the
+    /// tolerance). Default 1e-4 (Anura3D's default is 1e-2): under perfect plasticity points that
+    /// sit on the yield surface switch between elastic and plastic from one iteration to the
+    /// next, and the residual then stalls at a few 1e-6 (footing_vm, 40 divisions) to 3e-5 (80
+    /// divisions, at u = 10 mm). An out-of-balance force of 1e-4 of the reaction moves the load
+    /// by about as much.
+    pub tolerance: f64,
+    /// Iterations per attempt before the increment is cut. Default 25.
+    pub max_iterations: u32,
+    /// Halvings of an increment before the solver gives up. Default 12.
+    pub max_cuts: u32,
+}
+
+impl Default for Newton {
+    fn default() -> Self {
+        Self { tolerance: 1e-4, max_iterations: 25, max_cuts: 12 }
+    }
+}
+
+/// What the last quasi-static advance did.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct IncrementReport {
+    /// Newton iterations, summed over the sub-increments.
+    pub iterations: u32,
+    /// Relative residual reached by the last sub-increment.
+    pub residual: f64,
+    /// Sub-increments taken (1 without cutting).
+    pub sub_increments: u32,
+    /// Halvings needed.
+    pub cuts: u32,
+    /// `dR/du` of the prescribed motion [`Model::tangent_of`] \[N/m per m, modelled part, along its
+    /// component\]:
+    /// from the converged tangent where the motion acts on nodes, else the secant of the last
+    /// increment (a rigid base). NaN before the first increment.
+    pub stiffness: f64,
+    /// `dF/du` of the first rigid load's degree of freedom \[N/m per m, modelled part\], from
+    /// the converged tangent; NaN without one.
+    pub rigid_stiffness: f64,
+    /// Displacement of the motion [`Model::tangent_of`] at the state \[m\] (for the base's secant).
+    pub motion_u: f64,
+}
+
+/// Forward-difference step of the material tangent (dimensionless inputs of order 1).
+const FD_STEP: f64 = 1e-7;
+
+/// The response of one material point to a trial increment.
+#[derive(Debug, Clone, Default)]
+struct PointEval {
+    /// `[P00, P01, P10, P11, h]`: nominal stress on config n times V0 (`f_a,i = P_ij G_a,j`) and the
+    /// hoop force density (`f_a,x += h N_a`).
+    out: [f64; 5],
+    /// `d out / d [l00, l01, l10, l11, dF33, J*]`.
+    tan: [[f64; 6]; 5],
+    sigma: Mat3,
+    hist: PlasticHistory,
+    f: Mat3,
+    j: f64,
+    x: Vec2,
+    /// `dF^-T` (in-plane) and `dF33` of the trial.
+    dfit: nalgebra::Matrix2<f64>,
+    d33: f64,
+}
+
+/// Block (2x2 per node pair) sparsity of the tangent, column-major: for column node `b`,
+/// `rows[start[b]..start[b+1]]` are its row nodes, sorted.
+#[derive(Debug, Clone, Default)]
+struct Pattern {
+    start: Vec<usize>,
+    rows: Vec<u32>,
+}
+
+impl Pattern {
+    #[inline]
+    fn find(&self, a: usize, b: usize) -> usize {
+        let s = &self.rows[self.start[b]..self.start[b + 1]];
+        self.start[b] + s.binary_search(&(a as u32)).expect("node pair in the tangent's pattern")
+    }
+}
+
+/// Everything an increment holds fixed: the pattern, the equation numbers, the symbolic LU.
+struct Frame {
+    pattern: Pattern,
+    /// Equation of every node component (-1: prescribed or inactive).
+    eq: Vec<[isize; 2]>,
+    neq: usize,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: faer::sparse::Argsort<usize>,
+    lu: SymbolicLu<usize>,
+    /// Union of the supports of every patch, sorted.
+    patch_nodes: Vec<Vec<u32>>,
+    /// Points of every patch.
+    patch_points: Vec<Vec<u32>>,
+    /// Nodes whose component is prescribed, the prescribed increment there.
+    du_presc: Vec<Vec2>,
+    f_ext: Vec<Vec2>,
+    /// Block index of every (row, column) pair of a point's support, `ib * n + ia`.
+    direct: Vec<Vec<u32>>,
+    /// Block index of every (support row, patch column) pair of a point, `ia * m + ib`.
+    patch_idx: Vec<Vec<u32>>,
+}
+
+/// The symbolic part of a frame, kept between increments while the pattern holds.
+#[derive(Debug, Clone)]
+pub(crate) struct SymbolicCache {
+    start: Vec<usize>,
+    rows: Vec<u32>,
+    eq: Vec<[isize; 2]>,
+    symbolic: SymbolicSparseColMat<usize>,
+    argsort: faer::sparse::Argsort<usize>,
+    lu: SymbolicLu<usize>,
+}
+
+/// A failed attempt: why (for the message) and how far it got.
+struct Failure {
+    iterations: u32,
+    residual: f64,
+    reason: String,
+}
+
+impl Model {
+    /// Quasi-static advance to `t1` \[s\]: one increment, cut in halves where Newton fails.
+    /// `set_load(model, t)` sets the loads of the time `t` before every attempt (a co-simulation
+    /// sets its input there; a scene run's laws need nothing).
+    pub fn advance_quasi_static(
+        &mut self,
+        t1: f64,
+        mut set_load: impl FnMut(&mut Model, f64),
+    ) -> Result<IncrementReport, StepError> {
+        if !(t1.is_finite() && t1 > self.time) {
+            return Err(StepError::InvalidTimeStep { dt: t1 - self.time });
+        }
+        let newton = self.settings.newton;
+        let mut report = IncrementReport {
+            stiffness: self.qs.stiffness,
+            motion_u: self.qs.motion_u,
+            rigid_stiffness: self.qs.rigid_stiffness,
+            ..Default::default()
+        };
+        let mut size = t1 - self.time;
+        while self.time < t1 {
+            let target = if self.time + size >= t1 * (1.0 - 1e-14) { t1 } else { self.time + size };
+            set_load(self, target);
+            match self.increment_to(target) {
+                Ok((iterations, residual, (stiffness, rigid))) => {
+                    report.iterations += iterations;
+                    report.residual = residual;
+                    report.stiffness = stiffness;
+                    report.rigid_stiffness = rigid;
+                    report.motion_u =
+                        self.tangent_of.and_then(|i| self.prescribed.get(i)).map_or(f64::NAN, |p| p.at(self.time).0);
+                    self.qs.stiffness = stiffness;
+                    self.qs.motion_u = report.motion_u;
+                    report.sub_increments += 1;
+                    // Grow back after a cut that worked.
+                    size = (size * 2.0).min(t1 - self.time);
+                }
+                Err(f) => {
+                    report.iterations += f.iterations;
+                    report.cuts += 1;
+                    if report.cuts > newton.max_cuts {
+                        return Err(StepError::NoEquilibrium {
+                            step: self.step + 1,
+                            time: target,
+                            last_time: self.time,
+                            iterations: f.iterations,
+                            residual: f.residual,
+                            cuts: report.cuts - 1,
+                            reason: f.reason,
+                        });
+                    }
+                    size *= 0.5;
+                }
+            }
+        }
+        self.qs = report;
+        Ok(report)
+    }
+
+    /// One attempt of one increment to `t1`; the model is changed only on success.
+    fn increment_to(&mut self, t1: f64) -> Result<(u32, f64, (f64, f64)), Failure> {
+        let dt = t1 - self.time;
+        let frame = self.frame(t1)?;
+        self.qs_symbolic = Some(SymbolicCache {
+            start: frame.pattern.start.clone(),
+            rows: frame.pattern.rows.clone(),
+            eq: frame.eq.clone(),
+            symbolic: frame.symbolic.clone(),
+            argsort: frame.argsort.clone(),
+            lu: frame.lu.clone(),
+        });
+        let nn = self.nodes.x.len();
+        let tol = self.settings.newton.tolerance;
+        let max_it = self.settings.newton.max_iterations;
+        // Predictor: the tangent at the converged state carries the prescribed increment into the
+        // free components.
+        // Predictor. Where a prescribed motion drives the increment (a footing's settlement), the
+        // last increment scaled to this one's length: it carries the plastic mechanism that the
+        // tangent at the start does not know yet (footing_vm, 20 divisions: half the iterations
+        // of the linear predictor). Where loads drive it, the linear predictor: the tangent at
+        // the converged state (Cook's membrane at nu = 0.49999: half the iterations of the
+        // secant, which overshoots the volume change).
+        let mut du = frame.du_presc.clone();
+        let driven = du.iter().any(|d| d.norm_squared() > 0.0);
+        let secant = self.qs_last_dt > 0.0 && driven;
+        let mut lu;
+        if secant {
+            let s = dt / self.qs_last_dt;
+            for a in 0..nn {
+                for c in 0..2 {
+                    if frame.eq[a][c] >= 0 {
+                        du[a][c] = self.nodes.du[a][c] * s;
+                    }
+                }
+            }
+            lu = None;
+        } else {
+            let zero = vec![Vec2::zeros(); nn];
+            let (r0, k0, _, _) = self.evaluate(&frame, &zero, t1, dt)?;
+            let kd = matvec(&frame.pattern, &k0, &du);
+            let rhs: Vec<Vec2> = r0.iter().zip(&kd).map(|(a, b)| a + b).collect();
+            let l = factor(&frame, &k0)?;
+            let d = solve(&frame, &l, &rhs);
+            for a in 0..nn {
+                du[a] -= d[a];
+            }
+            lu = Some(l);
+        }
+        let (mut r, mut k, mut evals);
+        let mut res_norm;
+        let mut iterations = 0;
+        let mut last_corr = f64::INFINITY;
+        let mut history: Vec<f64> = Vec::new();
+        loop {
+            let (r1, k1, e1, s1) = match self.evaluate(&frame, &du, t1, dt) {
+                Ok(v) => v,
+                Err(mut f) => {
+                    f.iterations = iterations;
+                    return Err(f);
+                }
+            };
+            let scale = s1;
+            (r, k, evals) = (r1, k1, e1);
+            res_norm = free_norm(&frame, &r) / scale;
+            let du_norm = du.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+            if !res_norm.is_finite() {
+                return Err(Failure { iterations, residual: res_norm, reason: "non-finite residual".into() });
+            }
+            if res_norm <= tol && (last_corr <= tol.sqrt() * du_norm || res_norm <= 1e-2 * tol) {
+                break;
+            }
+            // Stagnation: no halving of the residual in 8 iterations; cutting is cheaper.
+            history.push(res_norm);
+            let stalled = history.len() > 8 && res_norm > 0.5 * history[history.len() - 9];
+            if iterations >= max_it || stalled {
+                return Err(Failure {
+                    iterations,
+                    residual: res_norm,
+                    reason: if stalled {
+                        format!("Newton stalled after {iterations} iterations")
+                    } else {
+                        format!("{max_it} Newton iterations (solver.max_iterations)")
+                    },
+                });
+            }
+            iterations += 1;
+            let l = factor(&frame, &k)?;
+            let d = solve(&frame, &l, &r);
+            lu = Some(l);
+            // Backtracking: halve the correction while the residual grows (at most 4 times).
+            let mut alpha = 1.0;
+            let mut trial: Vec<Vec2> = du.iter().zip(&d).map(|(u, d)| u - d * alpha).collect();
+            for _ in 0..4 {
+                match self.residual_only(&frame, &trial, t1, dt) {
+                    Ok(rn) if rn <= res_norm * scale * (1.0 - 1e-4 * alpha) || res_norm <= tol * 10.0 => break,
+                    _ => {
+                        alpha *= 0.5;
+                        trial = du.iter().zip(&d).map(|(u, d)| u - d * alpha).collect();
+                    }
+                }
+            }
+            last_corr = alpha * d.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+            du = trial;
+        }
+        // The reported tangent is that of the converged state: factor it afresh where someone
+        // reads it (a co-simulation's footing, a load-controlled footing).
+        let lu = match lu {
+            Some(l) if self.tangent_of.is_none() && self.rigid.is_empty() => l,
+            _ => factor(&frame, &k)?,
+        };
+        let stiffness = self.stiffnesses(&frame, &lu, &k, &du, t1);
+        self.qs_last_dt = dt;
+        self.commit(&frame, &du, &r, evals, t1, dt).map_err(|e| Failure {
+            iterations,
+            residual: res_norm,
+            reason: e.to_string(),
+        })?;
+        Ok((iterations, res_norm, stiffness))
+    }
+
+    /// Pattern, equation numbers and symbolic factorisation of the increment to `t1`.
+    fn frame(&self, t1: f64) -> Result<Frame, Failure> {
+        let nn = self.nodes.x.len();
+        let np = self.points.x.len();
+        let n = &self.nodes;
+        // Equations: free, active components; a rigid load's nodes share one per component.
+        let mut eq = vec![[-1isize; 2]; nn];
+        let mut neq = 0usize;
+        let mut rigid_eq: Vec<Option<isize>> = vec![None; self.rigid.len()];
+        let mut group = vec![[usize::MAX; 2]; nn];
+        for (i, r) in self.rigid.iter().enumerate() {
+            for &a in &r.nodes {
+                group[a as usize][r.component] = i;
+            }
+        }
+        for a in 0..nn {
+            if n.mass[a] <= 0.0 {
+                continue;
+            }
+            for c in 0..2 {
+                if n.prescribed[a][c] {
+                    continue;
+                }
+                let g = group[a][c];
+                if g != usize::MAX {
+                    eq[a][c] = *rigid_eq[g].get_or_insert_with(|| {
+                        neq += 1;
+                        (neq - 1) as isize
+                    });
+                } else {
+                    eq[a][c] = neq as isize;
+                    neq += 1;
+                }
+            }
+        }
+        // Prescribed increments.
+        let mut du_presc = vec![Vec2::zeros(); nn];
+        for p in &self.prescribed {
+            let (u, _, _) = p.at(t1);
+            for &a in &p.nodes {
+                let (a, c) = (a as usize, p.component);
+                du_presc[a][c] = n.x0[a][c] + u - n.x[a][c];
+            }
+        }
+        // External loads at t1 (dead loads, gravity on the points' masses at n, rigid loads).
+        let mut f_ext = vec![Vec2::zeros(); nn];
+        let g = self.settings.gravity;
+        if g.norm_squared() > 0.0 {
+            for p in 0..np {
+                let s = &self.points.shape[p];
+                for (&a, &w) in s.ids.iter().zip(&s.n) {
+                    f_ext[a as usize] += g * (self.points.mass[p] * w);
+                }
+            }
+        }
+        for t in &self.tractions {
+            t.add_forces(&n.x0, t1, &mut f_ext);
+        }
+        for r in &self.rigid {
+            let share = r.force_at(t1) / r.nodes.len() as f64;
+            for &a in &r.nodes {
+                f_ext[a as usize][r.component] += share;
+            }
+            f_ext[r.nodes[0] as usize][r.component] += r.mass * g[r.component];
+        }
+        // Patches and their supports.
+        let npatch = self.points.patch.iter().map(|&q| q as usize + 1).max().unwrap_or(0);
+        let mut patch_points = vec![Vec::new(); npatch];
+        for p in 0..np {
+            patch_points[self.points.patch[p] as usize].push(p as u32);
+        }
+        let patch_nodes: Vec<Vec<u32>> = patch_points
+            .iter()
+            .map(|pts| {
+                let mut v: Vec<u32> =
+                    pts.iter().flat_map(|&p| self.points.shape[p as usize].ids.iter().copied()).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        // Rows and columns of every point's block: the support and its cell (stabilisation); the
+        // columns add the patch's supports (F-bar).
+        let stab = self.settings.stabilization > 0.0;
+        let fbar_on = self.settings.fbar;
+        let row_set = |p: usize| -> Vec<u32> {
+            let mut v = self.points.shape[p].ids.clone();
+            if stab {
+                v.extend(self.mesh.cells[p].iter().copied());
+                v.sort_unstable();
+                v.dedup();
+            }
+            v
+        };
+        let mut col_points: Vec<Vec<u32>> = vec![Vec::new(); nn];
+        for p in 0..np {
+            let mut cols = row_set(p);
+            if fbar_on {
+                cols.extend(patch_nodes[self.points.patch[p] as usize].iter().copied());
+                cols.sort_unstable();
+                cols.dedup();
+            }
+            for &b in &cols {
+                col_points[b as usize].push(p as u32);
+            }
+        }
+        let rows_of: Vec<Vec<u32>> = (0..np).into_par_iter().map(row_set).collect();
+        let mut extra: Vec<Vec<u32>> = vec![Vec::new(); nn];
+        for pm in &self.prescribed {
+            if let Some(b) = &pm.base {
+                for &[a, c] in &b.edges {
+                    extra[a as usize].extend([a, c]);
+                    extra[c as usize].extend([a, c]);
+                }
+            }
+        }
+        let cols: Vec<Vec<u32>> = (0..nn)
+            .into_par_iter()
+            .map(|b| {
+                let mut v: Vec<u32> = col_points[b].iter().flat_map(|&p| rows_of[p as usize].iter().copied()).collect();
+                v.extend(extra[b].iter().copied());
+                v.push(b as u32);
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let mut pattern = Pattern { start: Vec::with_capacity(nn + 1), rows: Vec::new() };
+        pattern.start.push(0);
+        for c in &cols {
+            pattern.rows.extend_from_slice(c);
+            pattern.start.push(pattern.rows.len());
+        }
+        // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
+        let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
+        for b in 0..nn {
+            for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
+                for i in 0..2 {
+                    for m in 0..2 {
+                        pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
+                    }
+                }
+            }
+        }
+        let fail = |what: &str| Failure { iterations: 0, residual: f64::NAN, reason: what.into() };
+        if neq == 0 {
+            return Err(fail("no free degree of freedom"));
+        }
+        // The symbolic factorisation (fill-reducing ordering included) of the last increment is
+        // kept while the pattern and the equations are the same (no remap changed a support).
+        let cached =
+            self.qs_symbolic.as_ref().filter(|c| c.start == pattern.start && c.rows == pattern.rows && c.eq == eq);
+        let (symbolic, argsort, lu) = match cached {
+            Some(c) => (c.symbolic.clone(), c.argsort.clone(), c.lu.clone()),
+            None => {
+                let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_nonnegative_indices(neq, neq, &pairs)
+                    .map_err(|e| fail(&format!("tangent pattern: {e:?}")))?;
+                let lu = SymbolicLu::try_new(symbolic.rb()).map_err(|e| fail(&format!("symbolic LU: {e:?}")))?;
+                (symbolic, argsort, lu)
+            }
+        };
+        let shape = &self.points.shape;
+        let direct: Vec<Vec<u32>> = shape
+            .par_iter()
+            .map(|s| {
+                let mut v = Vec::with_capacity(s.ids.len() * s.ids.len());
+                for &b in &s.ids {
+                    for &a in &s.ids {
+                        v.push(pattern.find(a as usize, b as usize) as u32);
+                    }
+                }
+                v
+            })
+            .collect();
+        let patch_idx: Vec<Vec<u32>> = if fbar_on {
+            (0..np)
+                .into_par_iter()
+                .map(|p| {
+                    let nodes = &patch_nodes[self.points.patch[p] as usize];
+                    let mut v = Vec::with_capacity(shape[p].ids.len() * nodes.len());
+                    for &a in &shape[p].ids {
+                        for &b in nodes {
+                            v.push(pattern.find(a as usize, b as usize) as u32);
+                        }
+                    }
+                    v
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok(Frame {
+            pattern,
+            eq,
+            neq,
+            symbolic,
+            argsort,
+            lu,
+            patch_nodes,
+            patch_points,
+            du_presc,
+            f_ext,
+            direct,
+            patch_idx,
+        })
+    }
+
+    /// The trial kinematics of every point for the nodal increment `du`: `(l, dx)`.
+    fn trial_kinematics(&self, du: &[Vec2]) -> Vec<(nalgebra::Matrix2<f64>, Vec2)> {
+        self.points
+            .shape
+            .par_iter()
+            .with_min_len(256)
+            .map(|s| {
+                let mut dx = Vec2::zeros();
+                let mut g = nalgebra::Matrix2::<f64>::zeros();
+                for ((&a, &n), gr) in s.ids.iter().zip(&s.n).zip(&s.grad) {
+                    let d = du[a as usize];
+                    dx += d * n;
+                    g += d * gr.transpose();
+                }
+                (g, dx)
+            })
+            .collect()
+    }
+
+    /// `(J, dF33)` of a point for the trial `(l, dx)`.
+    fn trial_j(&self, p: usize, l: &nalgebra::Matrix2<f64>, dx: Vec2) -> (f64, f64) {
+        let d33 = if self.settings.axisymmetric { (self.points.x[p].x + dx.x) / self.points.x[p].x } else { 1.0 };
+        let det2 = (1.0 + l[(0, 0)]) * (1.0 + l[(1, 1)]) - l[(0, 1)] * l[(1, 0)];
+        (det2 * d33 * self.points.f[p].determinant(), d33)
+    }
+
+    /// The point response to `(l, dF33, J*)`: `[P, h]`, the stress, history, F and J.
+    fn respond(
+        &self,
+        p: usize,
+        l: &nalgebra::Matrix2<f64>,
+        d33: f64,
+        jstar: f64,
+        dt: f64,
+    ) -> Result<([f64; 5], Mat3, PlasticHistory, Mat3, f64, nalgebra::Matrix2<f64>), MaterialError> {
+        let pts = &self.points;
+        let mut df = Mat3::identity();
+        df[(0, 0)] += l[(0, 0)];
+        df[(0, 1)] += l[(0, 1)];
+        df[(1, 0)] += l[(1, 0)];
+        df[(1, 1)] += l[(1, 1)];
+        df[(2, 2)] = d33;
+        let f = df * pts.f[p];
+        let j = f.determinant();
+        if !(j.is_finite() && j > 0.0) {
+            return Err(MaterialError::InvalidDeformation { det_f: j });
+        }
+        let mut hist = pts.hist.get(p).copied().unwrap_or_default();
+        let mat = &self.materials[pts.material[p] as usize];
+        let fb = if self.settings.fbar { fbar::project(&f, j, jstar, self.kinematics()) } else { f };
+        let sigma = mat.update(&UpdateInput { f: fb, dt }, &mut hist)?;
+        let sig = if self.settings.fbar {
+            let r = jstar / j;
+            let pm = sigma.trace() / 3.0;
+            let dev = sigma - Mat3::identity() * pm;
+            let bv = self.settings.volumetric_stabilization;
+            let ps = if bv > 0.0 { bv * mat.shear_modulus() * (j / jstar).ln() / j } else { 0.0 };
+            Mat3::identity() * (pm + ps) + dev * r
+        } else {
+            sigma
+        };
+        let df2 = nalgebra::Matrix2::new(df[(0, 0)], df[(0, 1)], df[(1, 0)], df[(1, 1)]);
+        let dfit = df2.try_inverse().ok_or(MaterialError::InvalidDeformation { det_f: 0.0 })?.transpose();
+        let s2 = nalgebra::Matrix2::new(sig[(0, 0)], sig[(0, 1)], sig[(1, 0)], sig[(1, 1)]);
+        let v0j = pts.vol0[p] * j;
+        let pn = s2 * dfit * v0j;
+        let h = if self.settings.axisymmetric { v0j * sig[(2, 2)] / (pts.x[p].x * d33) } else { 0.0 };
+        Ok(([pn[(0, 0)], pn[(0, 1)], pn[(1, 0)], pn[(1, 1)], h], sigma, hist, f, j, dfit))
+    }
+
+    /// Residual `f_int - f_ext` of the trial `du` (every component), its tangent in block form and
+    /// the point responses; and the force scale of the convergence test.
+    #[allow(clippy::type_complexity)]
+    fn evaluate(
+        &self,
+        frame: &Frame,
+        du: &[Vec2],
+        t1: f64,
+        dt: f64,
+    ) -> Result<(Vec<Vec2>, Vec<[f64; 4]>, Vec<PointEval>, f64), Failure> {
+        self.evaluate_with(frame, du, t1, dt, true).map(|(r, k, e, s)| (r, k.unwrap_or_default(), e, s))
+    }
+
+    /// The residual norm on the free components only (line search).
+    fn residual_only(&self, frame: &Frame, du: &[Vec2], t1: f64, dt: f64) -> Result<f64, Failure> {
+        let (r, _, _, _) = self.evaluate_with(frame, du, t1, dt, false)?;
+        Ok(free_norm(frame, &r))
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn evaluate_with(
+        &self,
+        frame: &Frame,
+        du: &[Vec2],
+        t1: f64,
+        dt: f64,
+        tangent: bool,
+    ) -> Result<(Vec<Vec2>, Option<Vec<[f64; 4]>>, Vec<PointEval>, f64), Failure> {
+        let pts = &self.points;
+        let np = pts.x.len();
+        let nn = self.nodes.x.len();
+        let axi = self.settings.axisymmetric;
+        let fbar_on = self.settings.fbar;
+        let kin = self.trial_kinematics(du);
+        // Patch Jacobians J* of the trial (fbar::patch_jacobians and point_jacobians).
+        let jt: Vec<(f64, f64)> = (0..np).map(|p| self.trial_j(p, &kin[p].0, kin[p].1)).collect();
+        let mut jstar = vec![1.0; np];
+        let mut cpt = vec![0.0; np];
+        if fbar_on {
+            for pp in &frame.patch_points {
+                let (mut v, mut w) = (0.0, 0.0);
+                for &q in pp {
+                    let q = q as usize;
+                    v += pts.vol0[q] * jt[q].0;
+                    w += pts.vol0[q] * self.jp_of(q);
+                }
+                for &q in pp {
+                    let q = q as usize;
+                    cpt[q] = self.jp_of(q) / w;
+                    jstar[q] = v * cpt[q];
+                }
+            }
+        }
+        let fail_at = |p: usize, e: MaterialError| Failure {
+            iterations: 0,
+            residual: f64::NAN,
+            reason: format!("material point {p} at ({:.4e}, {:.4e}) m: {e}", pts.x[p].x, pts.x[p].y),
+        };
+        let evals: Vec<Result<PointEval, Failure>> = (0..np)
+            .into_par_iter()
+            .with_min_len(128)
+            .map(|p| {
+                let (l, dx) = kin[p];
+                let d33 = jt[p].1;
+                let (out, sigma, hist, f, j, dfit) =
+                    self.respond(p, &l, d33, jstar[p], dt).map_err(|e| fail_at(p, e))?;
+                let mut e = PointEval { out, sigma, hist, f, j, x: pts.x[p] + dx, dfit, d33, tan: [[0.0; 6]; 5] };
+                if tangent {
+                    for q in 0..6 {
+                        if (q == 4 && !axi) || (q == 5 && !fbar_on) {
+                            continue;
+                        }
+                        let (mut l2, mut d2, mut j2) = (l, d33, jstar[p]);
+                        match q {
+                            0..=3 => l2[(q / 2, q % 2)] += FD_STEP,
+                            4 => d2 += FD_STEP,
+                            _ => j2 += FD_STEP,
+                        }
+                        let (o2, ..) = self.respond(p, &l2, d2, j2, dt).map_err(|e| fail_at(p, e))?;
+                        for o in 0..5 {
+                            e.tan[o][q] = (o2[o] - out[o]) / FD_STEP;
+                        }
+                    }
+                }
+                Ok(e)
+            })
+            .collect();
+        let evals: Vec<PointEval> = evals.into_iter().collect::<Result<_, _>>()?;
+        // Internal forces.
+        let mut r = vec![Vec2::zeros(); nn];
+        for (p, e) in evals.iter().enumerate() {
+            let s = &pts.shape[p];
+            let o = &e.out;
+            for ((&a, gr), &n) in s.ids.iter().zip(&s.grad).zip(&s.n) {
+                let f = &mut r[a as usize];
+                f.x += o[0] * gr.x + o[1] * gr.y + o[4] * n;
+                f.y += o[2] * gr.x + o[3] * gr.y;
+            }
+        }
+        let mut k = tangent.then(|| vec![[0.0; 4]; frame.pattern.rows.len()]);
+        if let Some(k) = k.as_mut() {
+            self.assemble_points(frame, &evals, &cpt, k);
+        }
+        if self.settings.stabilization > 0.0 {
+            self.stabilization_qs(frame, du, &evals, &mut r, k.as_deref_mut());
+        }
+        let mut f_int_norm = r.iter().map(|v| v.norm_squared()).sum::<f64>();
+        // A rigid base: its penalty on the trial positions, at the base's height at t1.
+        for pm in &self.prescribed {
+            if let Some(b) = &pm.base {
+                let yb = b.y0 + pm.at(t1).0;
+                base_terms(b, &self.nodes.x, du, yb, &mut r, frame, k.as_deref_mut());
+            }
+        }
+        for (ri, fe) in r.iter_mut().zip(&frame.f_ext) {
+            *ri -= fe;
+        }
+        let f_ext_norm = frame.f_ext.iter().map(|v| v.norm_squared()).sum::<f64>();
+        f_int_norm = f_int_norm.max(f_ext_norm);
+        let scale = f_int_norm.sqrt().max(1e-300);
+        let _ = t1;
+        Ok((r, k, evals, scale))
+    }
+
+    /// Plastic volume ratio `det F^p` of point `q` at the start of the increment.
+    fn jp_of(&self, q: usize) -> f64 {
+        self.points.hist.get(q).map_or(1.0, |h| h.fp.determinant())
+    }
+
+    /// The points' tangent blocks: the direct term and the F-bar patch term.
+    fn assemble_points(&self, frame: &Frame, evals: &[PointEval], cpt: &[f64], k: &mut [[f64; 4]]) {
+        let pts = &self.points;
+        let axi = self.settings.axisymmetric;
+        let mut d_o = Vec::new();
+        for (p, e) in evals.iter().enumerate() {
+            let s = &pts.shape[p];
+            let t = &e.tan;
+            let ir = if axi { 1.0 / pts.x[p].x } else { 0.0 };
+            // d out_o / d u_(b, m) for every support node b.
+            d_o.clear();
+            for (gb, &nb) in s.grad.iter().zip(&s.n) {
+                let mut v = [[0.0; 2]; 5];
+                for (o, vo) in v.iter_mut().enumerate() {
+                    for (m, vom) in vo.iter_mut().enumerate() {
+                        *vom = t[o][2 * m] * gb.x + t[o][2 * m + 1] * gb.y;
+                    }
+                    vo[0] += t[o][4] * nb * ir;
+                }
+                d_o.push(v);
+            }
+            let ns = s.ids.len();
+            let idx = &frame.direct[p];
+            for ib in 0..ns {
+                let v = &d_o[ib];
+                for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
+                    let kk = &mut k[idx[ib * ns + ia] as usize];
+                    for m in 0..2 {
+                        kk[m] += ga.x * v[0][m] + ga.y * v[1][m] + na * v[4][m];
+                        kk[2 + m] += ga.x * v[2][m] + ga.y * v[3][m];
+                    }
+                }
+            }
+        }
+        if !self.settings.fbar {
+            return;
+        }
+        // F-bar: J* of every point of a patch moves with the volume of the whole patch,
+        // d J*_p / d u_b = c_p sum_q V0_q d J_q / d u_b.
+        for (pp, nodes) in frame.patch_points.iter().zip(&frame.patch_nodes) {
+            let mut dvol = vec![[0.0; 2]; nodes.len()];
+            for &q in pp {
+                let q = q as usize;
+                let e = &evals[q];
+                let s = &pts.shape[q];
+                let c = pts.vol0[q] * e.j;
+                let ir = if axi { 1.0 / (pts.x[q].x * e.d33) } else { 0.0 };
+                for ((&b, gb), &nb) in s.ids.iter().zip(&s.grad).zip(&s.n) {
+                    let i = nodes.binary_search(&b).expect("support node in its patch's union");
+                    let dj = e.dfit * gb;
+                    dvol[i][0] += c * (dj.x + nb * ir);
+                    dvol[i][1] += c * dj.y;
+                }
+            }
+            for &p in pp {
+                let p = p as usize;
+                let e = &evals[p];
+                let s = &pts.shape[p];
+                let t = &e.tan;
+                let idx = &frame.patch_idx[p];
+                let m = nodes.len();
+                for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
+                    let w = [
+                        (ga.x * t[0][5] + ga.y * t[1][5] + na * t[4][5]) * cpt[p],
+                        (ga.x * t[2][5] + ga.y * t[3][5]) * cpt[p],
+                    ];
+                    for ib in 0..m {
+                        let kk = &mut k[idx[ia * m + ib] as usize];
+                        let d = dvol[ib];
+                        kk[0] += w[0] * d[0];
+                        kk[1] += w[0] * d[1];
+                        kk[2] += w[1] * d[0];
+                        kk[3] += w[1] * d[1];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The cell stabilisation of [`crate::integrator::Settings::stabilization`] on the trial, and
+    /// its tangent (linear in the increment: exact).
+    fn stabilization_qs(
+        &self,
+        frame: &Frame,
+        du: &[Vec2],
+        evals: &[PointEval],
+        r: &mut [Vec2],
+        mut k: Option<&mut [[f64; 4]]>,
+    ) {
+        let eps = self.settings.stabilization;
+        let (x, x0) = (&self.nodes.x, &self.nodes.x0);
+        for (p, cell) in self.mesh.cells.iter().enumerate() {
+            let kp = eps * self.stab_stiffness(p);
+            if kp == 0.0 {
+                continue;
+            }
+            let e = &evals[p];
+            let f = &e.f;
+            let xp0 = self.points.x0[p];
+            let s = &self.points.shape[p];
+            let mut sum = Vec2::zeros();
+            for &a in cell {
+                let a = a as usize;
+                let dx0 = x0[a] - xp0;
+                let affine =
+                    e.x + Vec2::new(f[(0, 0)] * dx0.x + f[(0, 1)] * dx0.y, f[(1, 0)] * dx0.x + f[(1, 1)] * dx0.y);
+                let d = (x[a] + du[a] - affine) * kp;
+                r[a] += d;
+                sum += d;
+            }
+            for (&b, &n) in s.ids.iter().zip(&s.n) {
+                r[b as usize] -= sum * n;
+            }
+            let Some(k) = k.as_deref_mut() else { continue };
+            // d d_a / d u_c = kp (delta_ac - N_c - grad N_c . w_a) I, w_a = F_n (X_a - X_p).
+            let fnp = &self.points.f[p];
+            let mut ssum: Vec<(u32, f64)> = Vec::new();
+            for &a in cell {
+                let dx0 = x0[a as usize] - xp0;
+                let w = Vec2::new(fnp[(0, 0)] * dx0.x + fnp[(0, 1)] * dx0.y, fnp[(1, 0)] * dx0.x + fnp[(1, 1)] * dx0.y);
+                let mut add = |c: u32, v: f64| {
+                    let kk = &mut k[frame.pattern.find(a as usize, c as usize)];
+                    kk[0] += v;
+                    kk[3] += v;
+                    match ssum.iter_mut().find(|(cc, _)| *cc == c) {
+                        Some(e) => e.1 += v,
+                        None => ssum.push((c, v)),
+                    }
+                };
+                add(a, kp);
+                for ((&c, &nc), gc) in s.ids.iter().zip(&s.n).zip(&s.grad) {
+                    add(c, -kp * (nc + gc.dot(&w)));
+                }
+            }
+            for (&b, &nb) in s.ids.iter().zip(&s.n) {
+                for &(c, v) in &ssum {
+                    let kk = &mut k[frame.pattern.find(b as usize, c as usize)];
+                    kk[0] -= nb * v;
+                    kk[3] -= nb * v;
+                }
+            }
+        }
+    }
+
+    /// `dR/du` of the prescribed motion [`Model::tangent_of`] and of the first rigid load (see
+    /// [`IncrementReport::stiffness`]), at the converged increment `du` to `t1`.
+    fn stiffnesses(&self, frame: &Frame, lu: &Lu<usize, f64>, k: &[[f64; 4]], du: &[Vec2], t1: f64) -> (f64, f64) {
+        let nn = self.nodes.x.len();
+        let rigid = self.rigid.first().map_or(f64::NAN, |r| {
+            // The compliance of the footing's one degree of freedom under a unit load.
+            let mut e = vec![Vec2::zeros(); nn];
+            e[r.nodes[0] as usize][r.component] = 1.0;
+            let z = solve(frame, lu, &e);
+            1.0 / z[r.nodes[0] as usize][r.component]
+        });
+        let Some(pm) = self.tangent_of.and_then(|i| self.prescribed.get(i)) else { return (f64::NAN, rigid) };
+        let u1 = pm.at(t1).0;
+        if let Some(b) = &pm.base {
+            // A rigid base: the secant of this increment.
+            let u0 = if self.qs.motion_u.is_finite() { self.qs.motion_u } else { pm.at(0.0).0 };
+            let mut bf = vec![Vec2::zeros(); nn];
+            let mut rows = vec![0.0; nn];
+            let x1: Vec<Vec2> = self.nodes.x.iter().zip(du).map(|(x, d)| x + d).collect();
+            b.add_forces(&x1, b.y0 + u1, &mut bf, &mut rows);
+            let r1: f64 = b.nodes.iter().map(|&a| bf[a as usize].y).sum();
+            let r0: f64 = b.nodes.iter().map(|&a| self.nodes.reaction[a as usize].y).sum();
+            let s = if u1 != u0 { (r1 - r0) / (u1 - u0) } else { self.qs.stiffness };
+            return (s, rigid);
+        }
+        let mut e = vec![Vec2::zeros(); nn];
+        for &a in &pm.nodes {
+            e[a as usize][pm.component] = 1.0;
+        }
+        // K_pp - K_pf K_ff^-1 K_fp on the motion's nodes, summed.
+        let ke = matvec(&frame.pattern, k, &e);
+        let z = solve(frame, lu, &ke);
+        let kz = matvec(&frame.pattern, k, &z);
+        (pm.nodes.iter().map(|&a| ke[a as usize][pm.component] - kz[a as usize][pm.component]).sum(), rigid)
+    }
+
+    /// Accept the converged increment: positions, points, F-bar, energies, then Algorithm 2's
+    /// remapping and LME update at the new positions and the masses of the new configuration.
+    fn commit(
+        &mut self,
+        frame: &Frame,
+        du: &[Vec2],
+        r: &[Vec2],
+        evals: Vec<PointEval>,
+        t1: f64,
+        dt: f64,
+    ) -> Result<(), StepError> {
+        let nn = self.nodes.x.len();
+        // Loads of the converged state, a base's penalty among them (as the explicit assembly
+        // books it), and the internal forces in equilibrium with them.
+        let mut f_ext = frame.f_ext.clone();
+        if self.has_base() {
+            let mut rows = vec![0.0; nn];
+            let x1: Vec<Vec2> = self.nodes.x.iter().zip(du).map(|(x, d)| x + d).collect();
+            for pm in &self.prescribed {
+                if let Some(b) = &pm.base {
+                    b.add_forces(&x1, b.y0 + pm.at(t1).0, &mut f_ext, &mut rows);
+                }
+            }
+        }
+        let f_int: Vec<Vec2> = r.iter().zip(&f_ext).map(|(a, b)| a + b).collect();
+        let old_f_int = self.nodes.f_int.clone();
+        let old_f_ext = self.nodes.f_ext.clone();
+        let old_reaction = self.nodes.reaction.clone();
+        {
+            let n = &mut self.nodes;
+            for a in 0..nn {
+                n.du[a] = du[a];
+                n.x[a] += du[a];
+                n.v[a] = Vec2::zeros();
+                n.a[a] = Vec2::zeros();
+            }
+        }
+        let np = self.points.x.len();
+        let remap_tol = if self.settings.remap { self.settings.remap_tolerance } else { f64::INFINITY };
+        let mut flags = vec![false; np];
+        for (p, e) in evals.into_iter().enumerate() {
+            let pts = &mut self.points;
+            pts.x[p] = e.x;
+            pts.f[p] = e.f;
+            pts.vol[p] = e.j * pts.vol0[p];
+            pts.stress[p] = e.sigma;
+            if !pts.hist.is_empty() {
+                pts.hist[p] = e.hist;
+            }
+            if remap_tol.is_finite() {
+                if let Some(inv) = pts.f_remap[p].try_inverse() {
+                    let rel = e.f * inv;
+                    let r2 = rel.fixed_view::<2, 2>(0, 0);
+                    let c = r2.transpose() * r2;
+                    let l = c.symmetric_eigenvalues();
+                    flags[p] = l.iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
+                }
+            }
+        }
+        let t0 = self.time;
+        let (remapped, nelder_mead) = self.after_increment(flags, t1)?;
+        // Forces of the converged state (assemble recomputed them with the new functions; keep
+        // those that are in equilibrium), and the reactions (no inertia).
+        self.nodes.f_int.copy_from_slice(&f_int);
+        self.nodes.f_ext.copy_from_slice(&f_ext);
+        self.set_quasi_static_reaction();
+        let n = &self.nodes;
+        let (mut w_int, mut w_ext) = (0.0, 0.0);
+        for a in 0..nn {
+            let d = n.du[a];
+            w_int += 0.5 * (n.f_int[a] + old_f_int[a]).dot(&d);
+            let pr = Vec2::new(n.prescribed[a][0] as u8 as f64, n.prescribed[a][1] as u8 as f64);
+            let support = (n.reaction[a] + old_reaction[a]).component_mul(&pr);
+            w_ext += 0.5 * (n.f_ext[a] + old_f_ext[a] + support).dot(&d);
+        }
+        self.energies.internal += w_int;
+        self.energies.external += w_ext;
+        self.energies.kinetic = 0.0;
+        self.last = StepReport { dt, dt_stable: self.stable_dt(), remapped, nelder_mead };
+        let _ = t0;
+        Ok(())
+    }
+}
+
+/// Add a rigid base's penalty on the trial positions to `r` (with the sign of `f_int`) and its
+/// tangent (forward differences of each edge's force in its two nodes' positions).
+fn base_terms(
+    b: &crate::boundary::RigidBase,
+    x: &[Vec2],
+    du: &[Vec2],
+    yb: f64,
+    r: &mut [Vec2],
+    frame: &Frame,
+    k: Option<&mut [[f64; 4]]>,
+) {
+    let mut k = k;
+    for &[a, c] in &b.edges {
+        let (a, c) = (a as usize, c as usize);
+        let (xa, xc) = (x[a] + du[a], x[c] + du[c]);
+        let Some(e) = b.edge_force(xa, xc, yb) else { continue };
+        r[a].y += e.force[0];
+        r[c].y += e.force[1];
+        let Some(k) = k.as_deref_mut() else { continue };
+        let h = 1e-7 * (xc - xa).norm().max(1e-12);
+        for (node, comp) in [(a, 0usize), (a, 1), (c, 0), (c, 1)] {
+            let (mut ya, mut yc) = (xa, xc);
+            if node == a {
+                ya[comp] += h;
+            } else {
+                yc[comp] += h;
+            }
+            let f2 = b.edge_force(ya, yc, yb).map_or([0.0; 2], |e| e.force);
+            for (row, i) in [(a, 0usize), (c, 1)] {
+                let d = (f2[i] - e.force[i]) / h;
+                if d != 0.0 {
+                    k[frame.pattern.find(row, node)][2 + comp] += d;
+                }
+            }
+        }
+    }
+}
+
+/// `K v` on the block pattern (every component).
+fn matvec(pat: &Pattern, k: &[[f64; 4]], v: &[Vec2]) -> Vec<Vec2> {
+    let mut out = vec![Vec2::zeros(); v.len()];
+    for b in 0..v.len() {
+        let vb = v[b];
+        if vb == Vec2::zeros() {
+            continue;
+        }
+        for idx in pat.start[b]..pat.start[b + 1] {
+            let a = pat.rows[idx] as usize;
+            let kk = &k[idx];
+            out[a].x += kk[0] * vb.x + kk[1] * vb.y;
+            out[a].y += kk[2] * vb.x + kk[3] * vb.y;
+        }
+    }
+    out
+}
+
+/// Numeric LU of the free-free tangent.
+fn factor(frame: &Frame, k: &[[f64; 4]]) -> Result<Lu<usize, f64>, Failure> {
+    let vals: Vec<f64> = k.iter().flat_map(|b| b.iter().copied()).collect();
+    let fail = |what: String| Failure { iterations: 0, residual: f64::NAN, reason: what };
+    let mat = SparseColMat::new_from_argsort(frame.symbolic.clone(), &frame.argsort, &vals)
+        .map_err(|e| fail(format!("tangent: {e:?}")))?;
+    Lu::try_new_with_symbolic(frame.lu.clone(), mat.as_ref())
+        .map_err(|e| fail(format!("the tangent is singular ({e:?}): a mechanism or an unsupported body")))
+}
+
+/// Solve `K_ff x = rhs_f` (the rhs summed per equation); the result on every component (0 where
+/// there is no equation).
+fn solve(frame: &Frame, lu: &Lu<usize, f64>, rhs: &[Vec2]) -> Vec<Vec2> {
+    let mut b = Col::<f64>::zeros(frame.neq);
+    for (a, e) in frame.eq.iter().enumerate() {
+        for c in 0..2 {
+            if e[c] >= 0 {
+                b[e[c] as usize] += rhs[a][c];
+            }
+        }
+    }
+    let x = lu.solve(&b);
+    frame
+        .eq
+        .iter()
+        .map(|e| {
+            Vec2::new(if e[0] >= 0 { x[e[0] as usize] } else { 0.0 }, if e[1] >= 0 { x[e[1] as usize] } else { 0.0 })
+        })
+        .collect()
+}
+
+/// Norm of the residual on the equations (summed per equation).
+fn free_norm(frame: &Frame, r: &[Vec2]) -> f64 {
+    let mut b = vec![0.0; frame.neq];
+    for (a, e) in frame.eq.iter().enumerate() {
+        for c in 0..2 {
+            if e[c] >= 0 {
+                b[e[c] as usize] += r[a][c];
+            }
+        }
+    }
+    b.iter().map(|v| v * v).sum::<f64>().sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Scene;
+
+    fn model(scene: &str, sets: &[(&str, &str)]) -> Model {
+        let text = std::fs::read_to_string(format!("{}/../examples/scenes/{scene}.toml", env!("CARGO_MANIFEST_DIR")))
+            .expect("scene");
+        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        Scene::from_toml_with(&text, &sets).expect("scene parses").build().expect("scene builds")
+    }
+
+    /// The assembled tangent against a central difference of the residual, along a direction.
+    fn tangent_error(m: &Model, t1: f64, scale_u: f64) -> f64 {
+        let frame = m.frame(t1).ok().expect("frame");
+        let nn = m.nodes.x.len();
+        let pseudo = |i: usize, c: usize| (((i * 7919 + c * 104729) % 1000) as f64 / 1000.0 - 0.5) * scale_u;
+        let mut du = frame.du_presc.clone();
+        for a in 0..nn {
+            for c in 0..2 {
+                if frame.eq[a][c] >= 0 {
+                    du[a][c] = pseudo(a, c);
+                }
+            }
+        }
+        let dir: Vec<Vec2> = (0..nn)
+            .map(|a| {
+                Vec2::new(
+                    if frame.eq[a][0] >= 0 { pseudo(a + 13, 1) } else { 0.0 },
+                    if frame.eq[a][1] >= 0 { pseudo(a + 29, 0) } else { 0.0 },
+                )
+            })
+            .collect();
+        let dt = t1 - m.time;
+        let (_, k, _, _) = m.evaluate(&frame, &du, t1, dt).ok().expect("evaluate");
+        let kv = matvec(&frame.pattern, &k, &dir);
+        let lu = factor(&frame, &k).ok().expect("factor");
+        let x = solve(&frame, &lu, &kv);
+        let back: f64 = x.iter().zip(&dir).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt()
+            / dir.iter().map(|d| d.norm_squared()).sum::<f64>().sqrt();
+        eprintln!("solve error {back:.3e}");
+        let eps = 1e-4;
+        let plus: Vec<Vec2> = du.iter().zip(&dir).map(|(u, d)| u + d * eps).collect();
+        let minus: Vec<Vec2> = du.iter().zip(&dir).map(|(u, d)| u - d * eps).collect();
+        let (rp, ..) = m.evaluate_with(&frame, &plus, t1, dt, false).ok().expect("plus");
+        let (rm, ..) = m.evaluate_with(&frame, &minus, t1, dt, false).ok().expect("minus");
+        let (mut num, mut den) = (0.0, 0.0);
+        for a in 0..nn {
+            for c in 0..2 {
+                if frame.eq[a][c] >= 0 {
+                    let fd = (rp[a][c] - rm[a][c]) / (2.0 * eps);
+                    num += (kv[a][c] - fd).powi(2);
+                    den += fd * fd;
+                }
+            }
+        }
+        (num / den).sqrt()
+    }
+
+    #[test]
+    fn the_tangent_is_the_derivative_of_the_residual() {
+        for (name, sets, t1, u) in [
+            ("cook_membrane", vec![("mesh.divisions", "4"), ("solver.stabilization", "0")], 5e-4, 1e-4),
+            (
+                "cook_membrane",
+                vec![("mesh.divisions", "4"), ("solver.fbar", "false"), ("solver.stabilization", "0")],
+                5e-4,
+                1e-4,
+            ),
+            ("cook_membrane", vec![("mesh.divisions", "4")], 5e-4, 1e-4),
+            ("footing_vm", vec![("mesh.divisions", "6")], 1.0, 1e-4),
+            ("footing_vm_large", vec![("mesh.divisions", "6")], 1.0, 1e-4),
+            ("compression_cylinder", vec![("mesh.divisions", "4")], 1.0, 1e-3),
+        ] {
+            let m = model(name, &sets);
+            let e = tangent_error(&m, t1, u);
+            eprintln!("{name} {sets:?}: relative tangent error {e:.3e}");
+            assert!(e < 1e-4, "{name} {sets:?}: relative tangent error {e:.3e}");
+        }
+    }
+}

@@ -1,0 +1,176 @@
+//! The quasi-static mode (`solver.mode = "quasi_static"`): every increment driven to equilibrium
+//! by Newton's method, against the explicit dynamic run of the same scene (coarse; the full
+//! resolutions and the run times are in `otm report`).
+//!
+//! - Cook's membrane (nu = 0.49999, F-bar, cell stabilisation): the tip within 0.5% of the dynamic
+//!   run's.
+//! - footing_vm: the load at u = 10 mm within 0.5% of the dynamic run's.
+//! - Co-simulation: driving the scene's law through `CoSim` one increment per advance gives the
+//!   scene run's curve to round-off; the footing's tangent `footing.stiffness` agrees with a finite
+//!   difference of two advances on the elastic branch and on the plastic plateau.
+//! - Load control above the capacity: a clear stop naming the last equilibrium, never a hang.
+//! - Refusals: initial velocities (the Taylor bar), walls, bad tolerances.
+
+use otm_core::cosim::CoSim;
+use otm_core::run::{RunError, Simulation};
+use otm_core::scene::Scene;
+
+const PRANDTL: f64 = 102831.85307179587;
+
+fn scene(name: &str, sets: &[(&str, &str)]) -> Scene {
+    let text = std::fs::read_to_string(format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR")))
+        .expect("scene file");
+    let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+    Scene::from_toml_with(&text, &sets).expect("scene parses")
+}
+
+fn result(name: &str, sets: &[(&str, &str)], key: &str) -> (f64, Simulation) {
+    let mut sim = Simulation::new(scene(name, sets)).expect("builds");
+    let s = sim.run(|_| {}).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"));
+    let v = s.results.iter().find(|r| r.name == key).expect("result").value;
+    (v, sim)
+}
+
+#[test]
+fn cook_membrane_agrees_with_the_dynamic_run() {
+    let (dynamic, _) = result("cook_membrane", &[("mesh.divisions", "4")], "tip_displacement_y");
+    let (qs, sim) = result(
+        "cook_membrane",
+        &[("mesh.divisions", "4"), ("solver.mode", "\"quasi_static\""), ("solver.increments", "10")],
+        "tip_displacement_y",
+    );
+    let rel = (qs - dynamic) / dynamic;
+    eprintln!("cook 4: dynamic {dynamic:.6e} m, quasi-static {qs:.6e} m ({:+.3}%)", 100.0 * rel);
+    assert!(rel.abs() < 5e-3, "quasi-static {qs} against dynamic {dynamic}");
+    // Equilibrium is reached and reported (the last increments, after the load ramp, start in
+    // equilibrium: no iteration needed).
+    assert!(sim.model.qs.residual <= 1e-4);
+    assert_eq!(sim.model.energies.kinetic, 0.0);
+}
+
+#[test]
+fn footing_vm_agrees_with_the_dynamic_run() {
+    let (dynamic, _) = result("footing_vm", &[("mesh.divisions", "10")], "footing_load");
+    let (qs, sim) =
+        result("footing_vm", &[("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")], "footing_load");
+    let rel = (qs - dynamic) / dynamic;
+    eprintln!("footing_vm 10: dynamic {dynamic:.1} N/m, quasi-static {qs:.1} N/m ({:+.3}%)", 100.0 * rel);
+    assert!(rel.abs() < 5e-3, "quasi-static {qs} against dynamic {dynamic}");
+    // One history row per increment (20 by default) plus the start.
+    assert_eq!(sim.history.len(), 21);
+}
+
+fn qs_cosim(sets: &[(&str, &str)]) -> CoSim {
+    let mut all = vec![("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")];
+    all.extend_from_slice(sets);
+    CoSim::new(scene("footing_vm", &all)).expect("co-simulation builds")
+}
+
+#[test]
+fn the_cosimulation_gives_the_scene_run_curve_and_a_consistent_tangent() {
+    // The scene run: 20 increments of the quadratic law over 4 s.
+    let sim_scene = scene("footing_vm", &[("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")]);
+    let mut sim = Simulation::new(sim_scene).unwrap();
+    sim.run(|_| {}).unwrap();
+    let mut c = qs_cosim(&[]);
+    let mut steps = Vec::new();
+    c.run_scene_law(0.2, |_, s| steps.push(*s)).unwrap();
+    assert_eq!(steps.len(), 20);
+    for (s, row) in steps.iter().zip(sim.history.iter().skip(1)) {
+        let r_scene = row.results[0]; // footing_load: reaction x 2, as footing.reaction
+        assert!(
+            (s.reaction - r_scene).abs() <= 1e-9 * r_scene.abs().max(1.0),
+            "t = {}: co-simulation {} against the scene run {}",
+            s.time,
+            s.reaction,
+            r_scene
+        );
+    }
+    // The tangent against a finite difference of two advances from one state S, to u + d and to
+    // u + 2 d: both start from S's state in the functions recomputed at S's positions (Algorithm
+    // 2), so the difference is the tangent's alone. On the elastic branch and on the plateau
+    // (where the tangent is a thousandth of the elastic one: held to 2% of the elastic tangent).
+    let mut elastic = f64::NAN;
+    for u in [2e-4, 0.012] {
+        let mut c = qs_cosim(&[]);
+        for i in 1..=10 {
+            c.set_input("footing.settlement", u * i as f64 / 10.0).unwrap();
+            c.advance(i as f64 * 0.1).unwrap();
+        }
+        let s = c.save_state();
+        let d = 1e-6;
+        c.set_input("footing.settlement", u + d).unwrap();
+        c.advance(1.01).unwrap();
+        let (k, r1) = (c.output("footing.stiffness").unwrap(), c.output("footing.reaction").unwrap());
+        assert!(c.output("solver.iterations").unwrap() >= 1.0);
+        assert!(c.output("solver.residual").unwrap() <= 1e-4);
+        c.restore_state(&s).unwrap();
+        c.set_input("footing.settlement", u + 2.0 * d).unwrap();
+        c.advance(1.01).unwrap();
+        let fd = (c.output("footing.reaction").unwrap() - r1) / d;
+        if u < 1e-3 {
+            elastic = fd;
+        }
+        eprintln!("u = {u}: tangent {k:.4e} N/m per m, finite difference {fd:.4e}");
+        assert!(k.is_finite() && k > 0.0);
+        assert!((k - fd).abs() <= 0.02 * elastic.abs(), "u = {u}: tangent {k} against {fd}");
+    }
+}
+
+#[test]
+fn a_load_above_the_capacity_stops_with_the_last_equilibrium() {
+    let mut c = qs_cosim(&[("prescribed.0.control", "\"load\""), ("prescribed.0.displacement", "0")]);
+    c.set_input("footing.load", 0.5 * PRANDTL).unwrap();
+    c.advance(1.0).unwrap();
+    let s = c.output("footing.displacement").unwrap();
+    assert!(s > 0.0 && s < 1e-2);
+    assert!((c.output("footing.reaction").unwrap() - 0.5 * PRANDTL).abs() < 1e-6 * PRANDTL);
+    let k = c.output("footing.stiffness").unwrap();
+    assert!(k.is_finite() && k > 0.0, "load-controlled tangent {k}");
+    c.set_input("footing.load", 1.5 * PRANDTL).unwrap();
+    let start = std::time::Instant::now();
+    let e = c.advance(2.0).expect_err("no equilibrium above the capacity");
+    let msg = e.to_string();
+    eprintln!("{msg}");
+    assert!(msg.contains("no equilibrium") && msg.contains("load above the capacity"), "{msg}");
+    // The last equilibrium lies between the advance's start and its end, at a load below the
+    // target (Newton found equilibria up to there by cutting the increment).
+    let last: f64 =
+        msg.split("last equilibrium is at t = ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    assert!((1.0..2.0).contains(&last), "{msg}");
+    assert!(start.elapsed().as_secs() < 120, "a clear stop, not a hang");
+    // The state is that of the failure: further advances are refused until a restore.
+    assert!(c.advance(3.0).is_err());
+}
+
+#[test]
+fn scenes_without_a_quasi_static_meaning_are_refused_by_name() {
+    let qs = ("solver.mode", "\"quasi_static\"");
+    let err = |name: &str, sets: &[(&str, &str)]| -> String {
+        let text =
+            std::fs::read_to_string(format!("{}/../examples/scenes/{name}.toml", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let sets: Vec<(String, String)> = sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        match Scene::from_toml_with(&text, &sets) {
+            Err(e) => e.to_string(),
+            Ok(s) => match Simulation::new(s) {
+                Err(e) => e.to_string(),
+                Ok(_) => panic!("{name} {sets:?} accepted"),
+            },
+        }
+    };
+    let taylor = err("taylor_bar", &[qs]);
+    assert!(taylor.contains("initial") && taylor.contains("inertia"), "{taylor}");
+    let wall = err("taylor_bar", &[qs, ("initial.velocity", "[0.0, 0.0]")]);
+    assert!(wall.contains("wall"), "{wall}");
+    let body = err("footing_dp_body", &[qs]);
+    assert!(body.contains("contact"), "{body}");
+    for bad in ["0", "-1e-6", "nan", "1.5"] {
+        let e = err("footing_vm", &[qs, ("solver.tolerance", bad)]);
+        assert!(e.contains("solver.tolerance"), "{bad}: {e}");
+    }
+    let e = err("footing_vm", &[("solver.mode", "\"implicit\"")]);
+    assert!(e.contains("mode") || e.contains("implicit"), "{e}");
+    let e = err("footing_vm", &[qs, ("solver.increments", "0")]);
+    assert!(e.contains("solver.increments"), "{e}");
+    let _ = RunError::MaxSteps(0);
+}
