@@ -596,7 +596,8 @@ impl Model {
         (det2 * d33 * self.points.f[p].determinant(), d33)
     }
 
-    /// The point response to `(l, dF33, J*)`: `[P, h]`, the stress, history, F and J.
+    /// The point response to `(l, dF33, J*)`: `[P, h]`, the stress, history, F, J and `dF^-T`.
+    #[allow(clippy::type_complexity)]
     fn respond(
         &self,
         p: usize,
