@@ -159,6 +159,14 @@ struct Frame {
     /// Nodes whose component is prescribed, the prescribed increment there.
     du_presc: Vec<Vec2>,
     f_ext: Vec<Vec2>,
+    /// Plastic volume ratio `det F^p` of every point that F-bar's `J*` uses
+    /// ([`fbar::point_jacobians`]), held at the start of the increment as one explicit step holds
+    /// it. Under dilatant flow (footing_dp, psi = 20 deg) that is an increment-size effect the
+    /// explicit steps do not have: at 16 divisions the quasi-static peak reads -1.06% against the
+    /// dynamic run's +0.89% (-1.14% with 80 increments; without F-bar the two modes agree within
+    /// 0.5 points). Following the iterate's `det F^p` instead (a fixed point without its tangent)
+    /// made Newton stall near the peak.
+    jp: Vec<f64>,
     /// Block index of every (row, column) pair of a point's support, `ib * n + ia`.
     direct: Vec<Vec<u32>>,
     /// Block index of every (support row, patch column) pair of a point, `ia * m + ib`.
@@ -565,6 +573,7 @@ impl Model {
             patch_points,
             du_presc,
             f_ext,
+            jp: (0..np).map(|q| self.jp_of(q)).collect(),
             direct,
             patch_idx,
         })
@@ -685,11 +694,11 @@ impl Model {
                 for &q in pp {
                     let q = q as usize;
                     v += pts.vol0[q] * jt[q].0;
-                    w += pts.vol0[q] * self.jp_of(q);
+                    w += pts.vol0[q] * frame.jp[q];
                 }
                 for &q in pp {
                     let q = q as usize;
-                    cpt[q] = self.jp_of(q) / w;
+                    cpt[q] = frame.jp[q] / w;
                     jstar[q] = v * cpt[q];
                 }
             }

@@ -174,3 +174,36 @@ fn scenes_without_a_quasi_static_meaning_are_refused_by_name() {
     assert!(e.contains("solver.increments"), "{e}");
     let _ = RunError::MaxSteps(0);
 }
+
+/// The stability suite's quasi-static cases: strong softening ends converged or with a clear
+/// stop, never a hang; one increment for the whole settlement (20 times the default) converges
+/// by cutting and lands within 1% of the 20-increment run (measured +0.5%: the path of a plastic
+/// soil is followed in fewer, larger steps).
+#[test]
+fn softening_and_one_large_increment_end_cleanly() {
+    let start = std::time::Instant::now();
+    let mut sim = Simulation::new(scene(
+        "footing_vm_softening",
+        &[("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")],
+    ))
+    .unwrap();
+    match sim.run(|_| {}) {
+        Ok(s) => assert!(s.results.iter().all(|r| r.value.is_finite()), "{s:?}"),
+        Err(RunError::Step(e)) => assert!(e.to_string().contains("no equilibrium"), "{e}"),
+        Err(e) => panic!("softening: {e}"),
+    }
+    assert!(start.elapsed().as_secs() < 120);
+    let (twenty, _) =
+        result("footing_vm", &[("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")], "footing_load");
+    let (one, sim) = result(
+        "footing_vm",
+        &[("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\""), ("solver.increments", "1")],
+        "footing_load",
+    );
+    eprintln!(
+        "footing_vm 10, one increment: {one:.1} N/m against {twenty:.1} N/m with 20 ({} sub-increments)",
+        sim.model.step
+    );
+    assert!(sim.model.step > 1, "the increment was cut");
+    assert!(((one - twenty) / twenty).abs() < 1e-2);
+}

@@ -273,6 +273,9 @@ fn output_name(r: u32) -> Option<&'static str> {
         vr::STABLE_DT => "solver.stable_dt",
         vr::KINETIC_TO_INTERNAL => "solver.kinetic_to_internal",
         vr::SUBSTEPS => "solver.substeps",
+        vr::ITERATIONS => "solver.iterations",
+        vr::RESIDUAL => "solver.residual",
+        vr::STIFFNESS => "footing.stiffness",
         _ => return None,
     })
 }
@@ -615,6 +618,45 @@ impl Fmu {
             }
             Err(e) => err(e.to_string()),
         }
+    }
+
+    /// `fmi2GetDirectionalDerivative`: `d footing.reaction / d footing.settlement` (or
+    /// `footing.load` under load control, where the derivative of the settlement is its inverse) of
+    /// the last quasi-static step; the only pair of unknown and known the FMU differentiates. In
+    /// dynamic mode the explicit solver has no tangent: fmi2Error with the reason.
+    pub fn directional_derivative(&mut self, unknown: &[u32], known: &[u32], dv_known: &[f64]) -> Res<Vec<f64>> {
+        let Some(sim) = self.sim.as_ref() else { return err("there is no model") };
+        if sim.cosim.scene().solver.mode != otm_core::quasi_static::Mode::QuasiStatic {
+            return err(
+                "directional derivatives need solver.mode = \"quasi_static\": the explicit dynamic solver has no tangent",
+            );
+        }
+        let k = sim.cosim.output("footing.stiffness").map_err(|e| (fmi2Error, e.to_string()))?;
+        if !k.is_finite() {
+            return err("no tangent yet: take a quasi-static fmi2DoStep first");
+        }
+        let (input, _) = crate::params::driving_input(&self.settings);
+        let mut out = Vec::with_capacity(unknown.len());
+        for &u in unknown {
+            let mut d = 0.0;
+            for (&kv, &dv) in known.iter().zip(dv_known) {
+                let factor = match (u, kv, input) {
+                    (vr::REACTION, vr::SETTLEMENT, "footing.settlement") => k,
+                    (vr::DISPLACEMENT, vr::LOAD, "footing.load") => 1.0 / k,
+                    (vr::REACTION, vr::LOAD, "footing.load") => 1.0,
+                    (vr::DISPLACEMENT, vr::SETTLEMENT, "footing.settlement") => 1.0,
+                    _ => {
+                        return err(format!(
+                            "the FMU differentiates footing.reaction and footing.displacement with respect to the \
+                             driving input ({input}) only, not value reference {u} with respect to {kv}"
+                        ))
+                    }
+                };
+                d += factor * dv;
+            }
+            out.push(d);
+        }
+        Ok(out)
     }
 
     pub fn real_status(&self, kind: fmi2StatusKind) -> Res<f64> {

@@ -720,21 +720,31 @@ unsafe fn unsupported(c: fmi2Component, func: &str, allowed: u32, why: &'static 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
     c: fmi2Component,
-    _v_unknown: *const fmi2ValueReference,
-    _n_unknown: usize,
-    _v_known: *const fmi2ValueReference,
-    _n_known: usize,
-    _dv_known: *const fmi2Real,
-    _dv_unknown: *mut fmi2Real,
+    v_unknown: *const fmi2ValueReference,
+    n_unknown: usize,
+    v_known: *const fmi2ValueReference,
+    n_known: usize,
+    dv_known: *const fmi2Real,
+    dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
-    // SAFETY: contract of the caller.
+    const F: &str = "fmi2GetDirectionalDerivative";
+    // SAFETY: contract of the caller; the slices are checked for NULL with their lengths.
     unsafe {
-        unsupported(
-            c,
-            "fmi2GetDirectionalDerivative",
-            allowed::DERIVATIVES,
-            "not supported: the FMU provides no directional derivatives (providesDirectionalDerivative=false)",
-        )
+        entry(c, F, |fmu| {
+            let (Some(u), Some(k), Some(dk), Some(out)) = (
+                slice(v_unknown, n_unknown),
+                slice(v_known, n_known),
+                slice(dv_known, n_known),
+                slice_mut(dv_unknown, n_unknown),
+            ) else {
+                return null_arg(fmu, F, "vUnknown_ref, vKnown_ref, dvKnown or dvUnknown");
+            };
+            fmu.call(F, allowed::DERIVATIVES, |i| {
+                let d = i.directional_derivative(u, k, dk)?;
+                out.copy_from_slice(&d);
+                Ok(fmi2OK)
+            })
+        })
     }
 }
 

@@ -166,6 +166,11 @@ pub fn resolve(s: &Settings, resources: Option<&Path>) -> Result<Build, String> 
     let text = std::fs::read_to_string(&path).map_err(|e| format!("scene file {}: {e}", path.display()))?;
     let scene = Scene::from_toml(&text).map_err(|e| format!("scene file {}: {e}", path.display()))?;
     let mut sets: Vec<(String, String)> = vec![("result".into(), "[]".into())];
+    match s.string(vr::MODE) {
+        "dynamic" => {}
+        "quasi_static" => sets.push(("solver.mode".into(), "\"quasi_static\"".into())),
+        other => return Err(format!("solver.mode = \"{other}\": must be \"dynamic\" or \"quasi_static\"")),
+    }
     if load_control {
         // The footing becomes a rigid footing pushed by footing.load (otm_core::footing).
         sets.push(("prescribed.0.control".into(), "\"load\"".into()));

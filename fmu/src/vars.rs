@@ -102,6 +102,9 @@ pub mod vr {
     pub const STABLE_DT: u32 = 13;
     pub const KINETIC_TO_INTERNAL: u32 = 14;
     pub const SUBSTEPS: u32 = 20;
+    pub const ITERATIONS: u32 = 21;
+    pub const RESIDUAL: u32 = 15;
+    pub const STIFFNESS: u32 = 16;
     pub const FOOTING_WIDTH: u32 = 100;
     pub const COHESION: u32 = 101;
     pub const FRICTION_ANGLE: u32 = 102;
@@ -116,6 +119,7 @@ pub mod vr {
     pub const ZENOH_KEY: u32 = 302;
     pub const MCAP: u32 = 303;
     pub const RERUN: u32 = 304;
+    pub const MODE: u32 = 305;
 }
 
 /// Every variable of the FMU, in the order of `modelDescription.xml`. Parameters left unset by
@@ -158,8 +162,30 @@ pub static VARIABLES: &[Var] = &[
         ty: Type::Integer,
         unit: "",
         start: Start::None,
-        description: "Explicit substeps taken by the last fmi2DoStep",
+        description: "Explicit substeps (quasi-static mode: increments) taken by the last fmi2DoStep",
     },
+    Var {
+        name: "solver.iterations",
+        vr: vr::ITERATIONS,
+        causality: Output,
+        variability: Discrete,
+        ty: Type::Integer,
+        unit: "",
+        start: Start::None,
+        description: "Newton iterations of the last fmi2DoStep (quasi-static mode; 0 in dynamic mode)",
+    },
+    real_out(
+        "solver.residual",
+        vr::RESIDUAL,
+        "",
+        "Relative out-of-balance force reached by the last fmi2DoStep (quasi-static mode; 0 in dynamic mode)",
+    ),
+    real_out(
+        "footing.stiffness",
+        vr::STIFFNESS,
+        "N/m2",
+        "Tangent d footing.reaction / d footing.settlement of the whole footing (quasi-static mode; NaN in dynamic mode); also fmi2GetDirectionalDerivative",
+    ),
     real_par("footing.width", vr::FOOTING_WIDTH, "m", 2.0, "Footing width b (the half model carries b/2)"),
     real_par(
         "soil.cohesion",
@@ -197,6 +223,12 @@ pub static VARIABLES: &[Var] = &[
         "What drives the footing: \"displacement\" (footing.settlement) or \"load\" (footing.load, a rigid smooth footing)",
     ),
     str_par(
+        "solver.mode",
+        vr::MODE,
+        "dynamic",
+        "\"dynamic\" (explicit dynamics, substeps of the stable step) or \"quasi_static\" (one load increment per fmi2DoStep driven to equilibrium, whatever the step's length)",
+    ),
+    str_par(
         "output.zenoh_key",
         vr::ZENOH_KEY,
         "",
@@ -222,6 +254,7 @@ pub static UNITS: &[Unit] = &[
     Unit { name: "s", kg: 0, m: 0, s: 1, rad: 0, factor: 1.0 },
     Unit { name: "N/m", kg: 1, m: 0, s: -2, rad: 0, factor: 1.0 },
     Unit { name: "Pa", kg: 1, m: -1, s: -2, rad: 0, factor: 1.0 },
+    Unit { name: "N/m2", kg: 1, m: -1, s: -2, rad: 0, factor: 1.0 },
     Unit { name: "deg", kg: 0, m: 0, s: 0, rad: 1, factor: std::f64::consts::PI / 180.0 },
     Unit { name: "kg/m3", kg: 1, m: -3, s: 0, rad: 0, factor: 1.0 },
     Unit { name: "m/s2", kg: 0, m: 1, s: -2, rad: 0, factor: 1.0 },

@@ -277,4 +277,74 @@ for params, needle in [
         fh.write("\n".join(errs) + "\n")
     bad.fmu.freeInstance()
 
+# --- quasi-static mode: a building load over one simulated day, H = 3600 s (load control)
+P_VM = 102831.85307179587  # Prandtl (2 + pi) c b of footing_vm
+day = Master(**{"scene": "footing_vm", "mesh.divisions": DIVISIONS, "solver.mode": "quasi_static", "footing.control": "load"})
+day.init()
+t0 = time.perf_counter()
+rows = []
+HOUR = 3600.0
+for k in range(24):
+    load = 0.6 * P_VM * min((k + 1) / 12.0, 1.0)  # ramp over 12 h to 60% of the capacity, then hold
+    day.fmu.setReal([VR["footing.load"]], [load])
+    day.fmu.doStep(currentCommunicationPoint=k * HOUR, communicationStepSize=HOUR)
+    r, u, k_t = day.fmu.getReal([VR["footing.reaction"], VR["footing.displacement"], VR["footing.stiffness"]])
+    (iters,) = day.fmu.getInteger([VR["solver.iterations"]])
+    rows.append((load, r, u, k_t, iters))
+wall = time.perf_counter() - t0
+ramp, hold = rows[:12], rows[12:]
+check(
+    "quasi-static day of loading",
+    all(abs(r - l) <= 1e-9 * P_VM for l, r, *_ in rows)
+    and all(b[2] > a[2] for a, b in zip(ramp, ramp[1:]))
+    and all(abs(h[2] - hold[0][2]) <= 1e-9 * abs(hold[0][2]) for h in hold)
+    and all(it >= 1 for *_, it in ramp)
+    and all(kt > 0 for *_, kt, _ in rows)
+    and wall < 60.0,
+    f"24 steps of 1 h in {wall:.2f} s; settlement {rows[11][2] * 1e3:.4f} mm at 0.6 P, held to {rows[-1][2] * 1e3:.4f} mm; "
+    f"{sum(r[4] for r in rows)} Newton iterations",
+)
+day.free()
+
+# --- the footing's tangent: fmi2GetDirectionalDerivative against a finite difference of two steps
+qs = Master(**{"scene": "footing_vm", "mesh.divisions": DIVISIONS, "solver.mode": "quasi_static"})
+qs.init()
+for k in range(4):
+    qs.fmu.setReal([VR["footing.settlement"]], [5e-5 * (k + 1)])
+    qs.fmu.doStep(currentCommunicationPoint=k * 1.0, communicationStepSize=1.0)
+snap = qs.fmu.getFMUstate()
+d = 1e-6
+
+
+def reaction_after(u, t):
+    qs.fmu.setReal([VR["footing.settlement"]], [u])
+    qs.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=1.0)
+    return qs.fmu.getReal([VR["footing.reaction"]])[0]
+
+
+r1 = reaction_after(2e-4 + d, 4.0)
+(dd,) = qs.fmu.getDirectionalDerivative([VR["footing.reaction"]], [VR["footing.settlement"]], [1.0])
+(stiff,) = qs.fmu.getReal([VR["footing.stiffness"]])
+qs.fmu.setFMUstate(snap)
+r2 = reaction_after(2e-4 + 2 * d, 4.0)
+fd = (r2 - r1) / d
+check(
+    "directional derivative of the reaction",
+    dd == stiff and abs(dd - fd) <= 0.02 * abs(fd),
+    f"d reaction / d settlement = {dd:.5e} N/m per m, finite difference of two steps {fd:.5e}",
+)
+qs.fmu.freeFMUstate(snap)
+qs.free()
+dyn = Master(**{"scene": "footing_vm", "mesh.divisions": DIVISIONS})
+dyn.init()
+dyn.step(1e-4)
+code = status_of(lambda: dyn.fmu.getDirectionalDerivative([VR["footing.reaction"]], [VR["footing.settlement"]], [1.0]))
+errs = [msg for s, cat, msg in dyn.messages if cat == "logStatusError"]
+check(
+    "directional derivative in dynamic mode is fmi2Error",
+    code == 3 and any("quasi_static" in e for e in errs),
+    errs[-1] if errs else "no message",
+)
+dyn.free()
+
 print("ALL PASSED")
