@@ -14,7 +14,11 @@ use std::path::{Path, PathBuf};
 
 /// One validation case and its resolutions.
 struct Case {
+    /// The row label: the scene's name, or the scene and its mode.
+    label: &'static str,
     scene: &'static str,
+    /// Scene keys set for the case (beside the divisions).
+    sets: &'static [(&'static str, &'static str)],
     full: &'static [usize],
     quick: &'static [usize],
     /// The paper's relative error for this case, if it reports one, and where it comes from.
@@ -26,38 +30,91 @@ struct Case {
 
 const CASES: &[Case] = &[
     Case {
+        label: "cook_membrane",
         scene: "cook_membrane",
+        sets: &[],
         full: &[4, 8, 16, 32],
         quick: &[4, 8],
         paper: Some((0.05, "about 95% of the asymptote at 16 divisions")),
         body_per_division: None,
     },
     Case {
+        label: "footing_vm",
         scene: "footing_vm",
+        sets: &[],
         full: &[10, 20, 40, 80],
         quick: &[10, 20],
         paper: Some((0.0163, "89170 N vs Prandtl 90650 N")),
         body_per_division: None,
     },
     Case {
+        label: "footing_dp",
         scene: "footing_dp",
+        sets: &[],
         full: &[16, 32, 64],
         quick: &[16],
         paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
         body_per_division: None,
     },
     Case {
+        label: "footing_dp_body",
         scene: "footing_dp_body",
+        sets: &[],
         full: &[16, 32, 64],
         quick: &[],
         paper: Some((0.079, "peak about 160 kPa vs c N_c = 148.3 kPa")),
         // 1 m of footing in 8 m of soil: divisions / 8.
         body_per_division: Some((1, 8)),
     },
-    Case { scene: "taylor_bar", full: &[4, 8, 12], quick: &[4], paper: None, body_per_division: None },
+    Case {
+        label: "taylor_bar",
+        scene: "taylor_bar",
+        sets: &[],
+        full: &[4, 8, 12],
+        quick: &[4],
+        paper: None,
+        body_per_division: None,
+    },
     // The large-settlement footing on its rigid base: only the 10 mm reading has a reference.
-    Case { scene: "footing_vm_large", full: &[20, 40], quick: &[], paper: None, body_per_division: None },
-    Case { scene: "compression_cylinder", full: &[8, 16], quick: &[8], paper: None, body_per_division: None },
+    Case {
+        label: "footing_vm_large",
+        scene: "footing_vm_large",
+        sets: &[],
+        full: &[20, 40],
+        quick: &[],
+        paper: None,
+        body_per_division: None,
+    },
+    Case {
+        label: "compression_cylinder",
+        scene: "compression_cylinder",
+        sets: &[],
+        full: &[8, 16],
+        quick: &[8],
+        paper: None,
+        body_per_division: None,
+    },
+    // The quasi-static mode beside the dynamic rows of the same scenes (otm_core::quasi_static).
+    Case {
+        label: "cook_membrane_quasi_static",
+        scene: "cook_membrane",
+        sets: &[("solver.mode", "\"quasi_static\""), ("solver.increments", "40")],
+        full: &[4, 8, 16, 32],
+        quick: &[4],
+        paper: None,
+        body_per_division: None,
+    },
+    // 80 divisions left out: the sparse LU of the LME tangent (a node couples with nodes 5.5 cell
+    // sizes away) grows too fast, and the run is slower than the dynamic one there.
+    Case {
+        label: "footing_vm_quasi_static",
+        scene: "footing_vm",
+        sets: &[("solver.mode", "\"quasi_static\"")],
+        full: &[10, 20, 40],
+        quick: &[10],
+        paper: None,
+        body_per_division: None,
+    },
 ];
 
 /// One row of the report.
@@ -143,7 +200,7 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             rows.extend(old.into_iter().filter(|r| !only.contains(&r.case)));
         }
     }
-    for case in CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.scene)) {
+    for case in CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.label)) {
         let path = match scene_path(case.scene) {
             Ok(p) => p,
             Err(_) => {
@@ -153,12 +210,13 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
         };
         for &d in if quick { case.quick } else { case.full } {
             let mut sets = vec![("mesh.divisions".to_string(), d.to_string())];
+            sets.extend(case.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())));
             if let Some((num, den)) = case.body_per_division {
                 sets.push(("body.0.mesh.divisions".to_string(), (d * num / den).max(1).to_string()));
             }
             let scene = Scene::from_file_with(&path, &sets).with_context(|| format!("scene {}", case.scene))?;
             let mut sim = Simulation::new(scene)?;
-            eprint!("report: {} divisions {d} ... ", case.scene);
+            eprint!("report: {} divisions {d} ... ", case.label);
             let summary = match sim.run(|_| {}) {
                 Ok(s) => s,
                 Err(e) => {
@@ -170,7 +228,7 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             for r in &summary.results {
                 if let (Some(reference), Some(err)) = (r.reference, r.relative_error) {
                     rows.push(Row {
-                        case: case.scene.into(),
+                        case: case.label.into(),
                         result: r.name.clone(),
                         divisions: d,
                         nodes: summary.nodes,
@@ -186,7 +244,7 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             }
         }
     }
-    let order = |c: &str| CASES.iter().position(|k| k.scene == c).unwrap_or(usize::MAX);
+    let order = |c: &str| CASES.iter().position(|k| k.label == c).unwrap_or(usize::MAX);
     rows.sort_by_key(|r| (order(&r.case), r.divisions));
     std::fs::create_dir_all(out)?;
     write_csv(&rows, &out.join("accuracy.csv"))?;
@@ -262,7 +320,7 @@ fn write_md(rows: &[Row], quick: bool, only: &[String], path: &Path) -> Result<(
     writeln!(s, "The paper's own errors (no run times given):")?;
     for c in CASES {
         if let Some((e, why)) = c.paper {
-            writeln!(s, "- {}: {:.1}% ({why})", c.scene, 100.0 * e)?;
+            writeln!(s, "- {}: {:.1}% ({why})", c.label, 100.0 * e)?;
         }
     }
     crate::write_atomic(path, s.as_bytes())
@@ -351,7 +409,7 @@ where
             .draw_series(pts.iter().map(|r| Circle::new((r.wall_time_s, err(r)), 4, color.filled())))
             .map_err(|e| anyhow::anyhow!("{e}"))?;
         // The paper's error for the case as a dashed line.
-        if let Some((e, _)) = CASES.iter().find(|c| key.starts_with(c.scene)).and_then(|c| c.paper) {
+        if let Some((e, _)) = CASES.iter().find(|c| key.starts_with(c.label)).and_then(|c| c.paper) {
             let n = 24;
             let segs: Vec<(f64, f64)> = (0..=n).map(|k| (tmin * (tmax / tmin).powf(k as f64 / n as f64), e)).collect();
             for w in segs.chunks(2) {
