@@ -1,11 +1,13 @@
 /* Strip footing driven in lockstep from C through the otm C ABI.
  *
- *   footing SCENE.toml [DIVISIONS [T_END [STEPS]]]
+ *   footing SCENE.toml [DIVISIONS [T_END [STEPS [MODE]]]]
  *
  * Loads the scene (e.g. examples/scenes/footing_vm.toml) with mesh.divisions = DIVISIONS
- * (default 10), imposes the settlement u = 0.04 (t/4)^2 m at STEPS (default 40) communication
+ * (default 10), imposes the settlement u = 0.04 (t/T_END)^2 m at STEPS (default 40) communication
  * points up to T_END (default 4 s), and prints the reaction curve as CSV:
  * time [s], settlement [m, positive down], reaction [N/m, whole footing], substeps.
+ * MODE "quasi_static" sets solver.mode: every communication step is then one load increment
+ * driven to equilibrium (substeps counts its sub-increments), whatever its length in time.
  * It also copies the material point fields once, saves a state and restores it, and checks that
  * bad calls return an error status with a message. Exit status 0 on success. */
 #include "otm.h"
@@ -33,8 +35,9 @@ static int expect(OtmStatus s, OtmStatus expected, const char *what) {
     return 0;
 }
 
-/* The scene's law u_f (t/t_f)^2, evaluated as otm evaluates it (the same bits). */
-static double settlement(double t) { return 0.04 * ((t / 4.0) * (t / 4.0)); }
+/* The scene's law u_f (t/t_f)^2 with t_f = T_END (prescribed.0.duration), evaluated as otm
+ * evaluates it (the same bits). */
+static double settlement(double t, double t_f) { return 0.04 * ((t / t_f) * (t / t_f)); }
 
 /* Communication point k of STEPS up to T_END: k h, the last one T_END itself (as
  * `otm run --cosim-step h` and CoSim::run_scene_law step). */
@@ -45,7 +48,7 @@ static double comm_time(int k, int steps, double t_end) {
 
 int main(int argc, char **argv) {
     if (argc < 2) {
-        fprintf(stderr, "usage: %s SCENE.toml [DIVISIONS [T_END [STEPS]]]\n", argv[0]);
+        fprintf(stderr, "usage: %s SCENE.toml [DIVISIONS [T_END [STEPS [MODE]]]]\n", argv[0]);
         return 2;
     }
     int divisions = argc > 2 ? atoi(argv[2]) : 10;
@@ -55,8 +58,15 @@ int main(int argc, char **argv) {
         fprintf(stderr, "bad arguments\n");
         return 2;
     }
-    char overrides[128];
-    snprintf(overrides, sizeof overrides, "mesh.divisions=%d\nsolver.end_time=%.17g", divisions, t_end);
+    const char *mode = argc > 5 ? argv[5] : "dynamic";
+    if (strcmp(mode, "dynamic") != 0 && strcmp(mode, "quasi_static") != 0) {
+        fprintf(stderr, "MODE must be dynamic or quasi_static\n");
+        return 2;
+    }
+    char overrides[192];
+    snprintf(overrides, sizeof overrides,
+             "mesh.divisions=%d\nsolver.end_time=%.17g\nprescribed.0.duration=%.17g\nsolver.mode=\"%s\"", divisions,
+             t_end, t_end, mode);
 
     OtmHandle *h = NULL;
     if (check(otm_create_from_file_with(argv[1], overrides, &h), "otm_create_from_file_with")) return 1;
@@ -93,7 +103,7 @@ int main(int argc, char **argv) {
     double reaction_at_save = 0.0, reaction_after = 0.0;
     for (int k = 1; k <= steps; ++k) {
         double t = comm_time(k, steps, t_end);
-        double u = settlement(t);
+        double u = settlement(t, t_end);
         if (check(otm_set_input(h, "footing.settlement", u), "otm_set_input")) goto fail;
         if (check(otm_advance(h, t), "otm_advance")) goto fail;
         double r = 0.0, n = 0.0, now = 0.0;
@@ -140,7 +150,7 @@ int main(int argc, char **argv) {
         }
         for (int k = steps / 2 + 1; k <= steps; ++k) {
             double t = comm_time(k, steps, t_end);
-            if (check(otm_set_input(h, "footing.settlement", settlement(t)), "otm_set_input")) goto fail;
+            if (check(otm_set_input(h, "footing.settlement", settlement(t, t_end)), "otm_set_input")) goto fail;
             if (check(otm_advance(h, t), "otm_advance")) goto fail;
         }
         if (check(otm_get_output(h, "footing.reaction", &r), "otm_get_output")) goto fail;

@@ -98,8 +98,16 @@ fn run_client(exe: &Path, args: &[&str]) -> Vec<Row> {
 /// The co-simulation path of the CLI (`otm run --cosim-step`, `CoSim::run_scene_law`): the
 /// scene's law at `t_k = k h`, the last step ending at `t_end`.
 fn rust_curve(t_end: f64, steps: u32) -> Vec<Row> {
-    let sets =
-        [("mesh.divisions".to_string(), DIVISIONS.to_string()), ("solver.end_time".to_string(), format!("{t_end:?}"))];
+    rust_curve_in(t_end, steps, "dynamic")
+}
+
+fn rust_curve_in(t_end: f64, steps: u32, mode: &str) -> Vec<Row> {
+    let sets = [
+        ("mesh.divisions".to_string(), DIVISIONS.to_string()),
+        ("solver.end_time".to_string(), format!("{t_end:?}")),
+        ("prescribed.0.duration".to_string(), format!("{t_end:?}")),
+        ("solver.mode".to_string(), format!("\"{mode}\"")),
+    ];
     let mut s = CoSim::from_file_with(&scene_path(), &sets).unwrap();
     let mut rows = Vec::new();
     s.run_scene_law(t_end / f64::from(steps), |_, st| {
@@ -175,6 +183,24 @@ fn c_and_cpp_clients_reproduce_the_rust_api_and_the_cli() {
     // coarse model (2 elements per footing half-width, +5% measured); the accuracy itself is
     // tested in core/tests/footing.rs and measured by `otm report`.
     assert!((last.reaction / 102_831.853 - 1.0).abs() < 0.10, "end reaction {}", last.reaction);
+}
+
+/// The quasi-static mode through the C library: a slow load over one simulated day (H = 3600 s,
+/// the settlement law stretched over 24 h), one increment per advance, the same bits as the Rust
+/// co-simulation and the scene run's curve.
+#[test]
+fn c_client_in_quasi_static_mode_steps_in_hours() {
+    let Some(exe) = compile("gcc", "-std=c99", "examples/c/footing.c", "footing_c_qs") else { return };
+    let (t_end, steps) = (86400.0, 24);
+    let args = [DIVISIONS.to_string(), format!("{t_end:?}"), steps.to_string(), "quasi_static".to_string()];
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let start = std::time::Instant::now();
+    let c = run_client(&exe, &args);
+    let wall = start.elapsed().as_secs_f64();
+    eprintln!("C client, quasi-static, 24 advances of 1 h: {wall:.2} s");
+    assert!(wall < 60.0);
+    assert_bit_equal(&c, &rust_curve_in(t_end, steps, "quasi_static"));
+    assert!(c.iter().all(|r| r.reaction.is_finite() && r.substeps >= 1));
 }
 
 #[test]
