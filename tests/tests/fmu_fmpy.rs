@@ -194,3 +194,34 @@ fn coupled_example_matches_the_same_loop_in_rust() {
     assert!(last[5] > 1e5, "the soil carries the structure");
     assert!(worst <= 1e-12, "the coupled run differs from the Rust loop by {worst:e}");
 }
+
+/// examples/fmu/strong_coupling.py: a building that sheds load as the footing settles, on the FMU
+/// in quasi-static mode with H = 3600 s; the interface equation by Newton with
+/// fmi2GetDirectionalDerivative against a fixed-point loop. Both reach the same settlements; Newton
+/// needs fewer interface iterations.
+#[test]
+fn strong_coupling_with_the_directional_derivative() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("strong_coupling");
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("strong_coupling.csv");
+    let script = Path::new(ROOT).join("examples/fmu/strong_coupling.py");
+    let out = run_py(&[
+        script.as_os_str(),
+        "--fmu".as_ref(),
+        fmu().as_os_str(),
+        "--out".as_ref(),
+        csv.as_os_str(),
+        "--divisions".as_ref(),
+        DIVISIONS.to_string().as_ref(),
+    ]);
+    let (h, rows) = read_csv(&csv);
+    assert_eq!(h[4], "newton_iterations");
+    assert_eq!(rows.len(), 24);
+    let (newton, fixed): (f64, f64) = rows.iter().fold((0.0, 0.0), |(n, f), r| (n + r[4], f + r[5]));
+    println!("{out}");
+    assert!(newton < fixed, "Newton {newton} interface iterations against fixed point {fixed}");
+    for r in &rows {
+        assert!((r[2] - r[6]).abs() <= 1e-6 * r[2].abs().max(1e-9), "hour {}: {} against {}", r[0], r[2], r[6]);
+        assert!(r[2] > 0.0 && r[3] > 0.0);
+    }
+}
