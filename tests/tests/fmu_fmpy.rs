@@ -221,7 +221,8 @@ fn strong_coupling_with_the_directional_derivative() {
     println!("{out}");
     assert!(newton < fixed, "Newton {newton} interface iterations against fixed point {fixed}");
     for r in &rows {
-        assert!((r[2] - r[6]).abs() <= 1e-6 * r[2].abs().max(1e-9), "hour {}: {} against {}", r[0], r[2], r[6]);
+        // Both stop at |F - R| <= 1e-6 W = 0.08 N/m; over k_s = 2e7 N/m per m, 4e-9 m each.
+        assert!((r[2] - r[6]).abs() <= 2e-8, "hour {}: {} against {}", r[0], r[2], r[6]);
         assert!(r[2] > 0.0 && r[3] > 0.0);
     }
 }
