@@ -64,8 +64,8 @@ pub enum Mode {
 pub struct Newton {
     /// Convergence: `|f_int - f_ext|` on the free components, over the larger of `|f_ext|` and
     /// `|f_int|` on all components (reactions included), at most this; and the last correction at
-    /// most `sqrt(tolerance)` of the increment's displacement (or the residual 1e-2 of the
-    /// tolerance). Default 1e-4 (Anura3D's default is 1e-2): under perfect plasticity points that
+    /// most `sqrt(tolerance)` of the increment's displacement, or `tolerance` of the state's (a
+    /// held load), or the residual at most 1e-2 of the tolerance. Default 1e-4 (Anura3D's default is 1e-2): under perfect plasticity points that
     /// sit on the yield surface switch between elastic and plastic from one iteration to the
     /// next, and the residual then stalls at a few 1e-6 (footing_vm, 40 divisions) to 3e-5 (80
     /// divisions, at u = 10 mm). An out-of-balance force of 1e-4 of the reaction moves the load
@@ -167,6 +167,10 @@ struct Frame {
     /// 0.5 points). Following the iterate's `det F^p` instead (a fixed point without its tangent)
     /// made Newton stall near the peak.
     jp: Vec<f64>,
+    /// The smallest force scale of the convergence test \[N/m\]: 1e-8 of the stiffest p-wave
+    /// modulus times the model's size, so that an unloaded state (a held zero settlement) is in
+    /// equilibrium at round-off instead of chasing a relative residual of nothing.
+    force_floor: f64,
     /// Block index of every (row, column) pair of a point's support, `ib * n + ia`.
     direct: Vec<Vec<u32>>,
     /// Block index of every (support row, patch column) pair of a point, `ia * m + ib`.
@@ -315,11 +319,21 @@ impl Model {
             let scale = s1;
             (r, k, evals) = (r1, k1, e1);
             res_norm = free_norm(&frame, &r) / scale;
+            // The correction against the increment (sqrt(tol) of it) or, where the increment is
+            // nil (a held load), against the displacement of the state (tol of it).
             let du_norm = du.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
+            let u_norm = du
+                .iter()
+                .zip(self.nodes.x.iter().zip(&self.nodes.x0))
+                .map(|(d, (x, x0))| (x + d - x0).norm_squared())
+                .sum::<f64>()
+                .sqrt();
             if !res_norm.is_finite() {
                 return Err(Failure { iterations, residual: res_norm, reason: "non-finite residual".into() });
             }
-            if res_norm <= tol && (last_corr <= tol.sqrt() * du_norm || res_norm <= 1e-2 * tol) {
+            if res_norm <= tol
+                && (last_corr <= tol.sqrt() * du_norm || last_corr <= tol * u_norm || res_norm <= 1e-2 * tol)
+            {
                 break;
             }
             // Stagnation: no halving of the residual in 8 iterations; cutting is cheaper.
@@ -574,6 +588,9 @@ impl Model {
             du_presc,
             f_ext,
             jp: (0..np).map(|q| self.jp_of(q)).collect(),
+            force_floor: 1e-8
+                * self.materials.iter().map(|m| m.p_wave_modulus(1.0)).fold(0.0, f64::max)
+                * crate::scene::bbox_size(&self.nodes.x0),
             direct,
             patch_idx,
         })
@@ -769,7 +786,7 @@ impl Model {
         }
         let f_ext_norm = frame.f_ext.iter().map(|v| v.norm_squared()).sum::<f64>();
         f_int_norm = f_int_norm.max(f_ext_norm);
-        let scale = f_int_norm.sqrt().max(1e-300);
+        let scale = f_int_norm.sqrt().max(frame.force_floor).max(1e-300);
         let _ = t1;
         Ok((r, k, evals, scale))
     }

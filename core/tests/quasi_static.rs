@@ -90,9 +90,11 @@ fn the_cosimulation_gives_the_scene_run_curve_and_a_consistent_tangent() {
     // u + 2 d: both start from S's state in the functions recomputed at S's positions (Algorithm
     // 2), so the difference is the tangent's alone. On the elastic branch and on the plateau
     // (where the tangent is a thousandth of the elastic one: held to 2% of the elastic tangent).
+    // A difference of 1e-6 m resolves the plateau's tangent only with equilibrium far tighter
+    // than the default tolerance (1e-4 of 1e5 N/m is 10 N/m, 1e7 N/m per m over 1e-6 m).
     let mut elastic = f64::NAN;
     for u in [2e-4, 0.012] {
-        let mut c = qs_cosim(&[]);
+        let mut c = qs_cosim(&[("solver.tolerance", "1e-9")]);
         for i in 1..=10 {
             c.set_input("footing.settlement", u * i as f64 / 10.0).unwrap();
             c.advance(i as f64 * 0.1).unwrap();
@@ -103,7 +105,7 @@ fn the_cosimulation_gives_the_scene_run_curve_and_a_consistent_tangent() {
         c.advance(1.01).unwrap();
         let (k, r1) = (c.output("footing.stiffness").unwrap(), c.output("footing.reaction").unwrap());
         assert!(c.output("solver.iterations").unwrap() >= 1.0);
-        assert!(c.output("solver.residual").unwrap() <= 1e-4);
+        assert!(c.output("solver.residual").unwrap() <= 1e-9);
         c.restore_state(&s).unwrap();
         c.set_input("footing.settlement", u + 2.0 * d).unwrap();
         c.advance(1.01).unwrap();
