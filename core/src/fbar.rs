@@ -88,6 +88,22 @@ pub fn project(f: &Mat3, j: f64, jbar: f64, kin: Kinematics) -> Mat3 {
     }
 }
 
+/// The stress whose forces are consistent with the F-bar energy (section 2.2), from the Cauchy
+/// stress `sigma` of the projected gradient at a point with `det F = j` and patch Jacobian
+/// `jstar`: the pressure of `sigma` acts on the point's own volume (the patch energy
+/// `V_patch U(Jbar)` varies as `p_bar sum dv`), while the deviatoric Kirchhoff stress acts on
+/// `V0`, i.e. the Cauchy deviator is scaled by `jstar / j`. Using `sigma` on `v` as it stands does
+/// work on intra-patch volume modes that no energy accounts for. `beta_v` and the shear modulus
+/// `g` add the volumetric stabilisation's pressure `beta_v g ln(j / jstar) / j`
+/// (`Settings::volumetric_stabilization`; nothing for `beta_v = 0`).
+pub fn force_stress(sigma: &Mat3, j: f64, jstar: f64, beta_v: f64, g: f64) -> Mat3 {
+    let r = jstar / j;
+    let pm = sigma.trace() / 3.0;
+    let dev = sigma - Mat3::identity() * pm;
+    let ps = if beta_v > 0.0 { beta_v * g * (j / jstar).ln() / j } else { 0.0 };
+    Mat3::identity() * (pm + ps) + dev * r
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -380,6 +380,36 @@ pub struct Model {
     pub(crate) qs_symbolic: Option<crate::quasi_static::SymbolicCache>,
 }
 
+/// The increment of a material point's displacement gradient and position from the nodal
+/// increments `du` through its LME functions (Algorithm 2 steps 2-3): `(sum_a du_a (x) grad N_a,
+/// sum_a N_a du_a)`.
+pub(crate) fn point_increment(s: &Shape, du: &[Vec2]) -> (nalgebra::Matrix2<f64>, Vec2) {
+    let mut dx = Vec2::zeros();
+    let mut g = nalgebra::Matrix2::<f64>::zeros();
+    for ((&a, &n), gr) in s.ids.iter().zip(&s.n).zip(&s.grad) {
+        let d = du[a as usize];
+        dx += d * n;
+        g += d * gr.transpose();
+    }
+    (g, dx)
+}
+
+/// Whether a principal stretch of `f` relative to the last remap `f_remap` has left
+/// `[1 - tol, 1 + tol]` (Algorithm 2 step 5; `tol` infinite: never).
+pub(crate) fn stretched(f: &Mat3, f_remap: &Mat3, tol: f64) -> bool {
+    if !tol.is_finite() {
+        return false;
+    }
+    let Some(inv) = f_remap.try_inverse() else { return false };
+    let rel = *f * inv;
+    let r2 = rel.fixed_view::<2, 2>(0, 0);
+    let c = r2.transpose() * r2;
+    // Closed-form eigenvalues of the symmetric 2x2 C.
+    let (m, q) = (0.5 * (c[(0, 0)] + c[(1, 1)]), 0.5 * (c[(0, 0)] - c[(1, 1)]));
+    let r = (q * q + c[(0, 1)] * c[(0, 1)]).sqrt();
+    [m + r, m - r].iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > tol)
+}
+
 /// Nodal spacing of a cell for `beta = gamma / h^2`: the shortest edge \[m\]. On stretched cells
 /// (Cook's panel: 6 mm by 2 mm at the loaded edge) a mean spacing makes the support span many
 /// nodes in the fine direction, and the LME functions then smooth a zig-zag of the boundary nodes
@@ -755,23 +785,10 @@ impl Model {
             let mp = pts.mass[p];
             // Axisymmetry: the hoop row of B adds N_a / r to every gradient norm of the bound.
             let ir = if axi { 1.0 / pts.x[p].x } else { 0.0 };
-            // F-bar force consistent with the energy (section 2.2): the pressure of sigma(Fbar)
-            // acts on the point's own volume v = J V0 (the patch energy V_patch U(Jbar) varies as
-            // p_bar sum dv), while the deviatoric Kirchhoff stress acts on V0, i.e. the Cauchy
-            // deviator of sigma(Fbar) = tau / Jbar is scaled by Jbar / J. Using sigma(Fbar) on v
-            // as it stands does work on intra-patch volume modes that no energy accounts for.
+            // F-bar force consistent with the energy (section 2.2, fbar::force_stress).
             let sig = if fbar_on {
-                let (jp, j) = (self.jpt[p], self.jac[p]);
-                let r = jp / j;
-                let pm = sig.trace() / 3.0;
-                let dev = sig - Mat3::identity() * pm;
-                // Volumetric stabilisation (Settings::volumetric_stabilization).
-                let ps = if beta_v > 0.0 {
-                    beta_v * self.materials[pts.material[p] as usize].shear_modulus() * (j / jp).ln() / j
-                } else {
-                    0.0
-                };
-                Mat3::identity() * (pm + ps) + dev * r
+                let g = if beta_v > 0.0 { self.materials[pts.material[p] as usize].shear_modulus() } else { 0.0 };
+                fbar::force_stress(sig, self.jac[p], self.jpt[p], beta_v, g)
             } else {
                 *sig
             };
@@ -938,26 +955,7 @@ impl Model {
         for (j, (v, v0)) in self.jac.iter_mut().zip(self.points.vol.iter().zip(&self.points.vol0)) {
             *j = v / v0;
         }
-        if self.settings.fbar {
-            fbar::patch_jacobians(
-                &self.points.patch,
-                &self.points.vol,
-                &self.points.vol0,
-                &mut self.vpatch,
-                &mut self.jbar,
-            );
-            for (j, h) in self.jp.iter_mut().zip(&self.points.hist) {
-                *j = h.fp.determinant();
-            }
-            fbar::point_jacobians(
-                &self.points.patch,
-                &self.points.vol0,
-                &self.jp,
-                &self.vpatch,
-                &mut self.jp_patch,
-                &mut self.jpt,
-            );
-        }
+        self.fbar_jacobians();
         self.remap_flag = flags;
         self.time = t1;
         self.step += 1;
@@ -965,6 +963,32 @@ impl Model {
         self.m_prev.copy_from_slice(&self.nodes.mass);
         self.assemble();
         Ok(r)
+    }
+
+    /// F-bar (eq. 11-12) of the current volumes: the patch Jacobians and the per-point `J*` of
+    /// [`fbar::point_jacobians`] (with the plastic volume ratios of the current histories).
+    fn fbar_jacobians(&mut self) {
+        if !self.settings.fbar {
+            return;
+        }
+        fbar::patch_jacobians(
+            &self.points.patch,
+            &self.points.vol,
+            &self.points.vol0,
+            &mut self.vpatch,
+            &mut self.jbar,
+        );
+        for (j, h) in self.jp.iter_mut().zip(&self.points.hist) {
+            *j = h.fp.determinant();
+        }
+        fbar::point_jacobians(
+            &self.points.patch,
+            &self.points.vol0,
+            &self.jp,
+            &self.vpatch,
+            &mut self.jp_patch,
+            &mut self.jpt,
+        );
     }
 
     /// Reactions of a quasi-static state: `f_int - f_ext` on the supports (no inertia).
@@ -1075,13 +1099,7 @@ impl Model {
             .with_min_len(MIN_CHUNK)
             .enumerate()
             .map(|(p, (x, f, vol, &vol0, s, f_remap, jac, flag))| {
-                let mut dx = Vec2::zeros();
-                let mut g = nalgebra::Matrix2::<f64>::zeros();
-                for ((&a, &n), gr) in s.ids.iter().zip(&s.n).zip(&s.grad) {
-                    let d = du[a as usize];
-                    dx += d * n;
-                    g += d * gr.transpose();
-                }
+                let (g, dx) = point_increment(s, du);
                 let r_old = x.x;
                 *x += dx;
                 let mut df = Mat3::identity();
@@ -1098,18 +1116,7 @@ impl Model {
                 *jac = j;
                 *vol = j * vol0;
                 // 5. Stretches relative to the last remap.
-                *flag = false;
-                if remap_tol.is_finite() {
-                    if let Some(inv) = f_remap.try_inverse() {
-                        let rel = *f * inv;
-                        let r2 = rel.fixed_view::<2, 2>(0, 0);
-                        let c = r2.transpose() * r2;
-                        // Closed-form eigenvalues of the symmetric 2x2 C.
-                        let (m, q) = (0.5 * (c[(0, 0)] + c[(1, 1)]), 0.5 * (c[(0, 0)] - c[(1, 1)]));
-                        let r = (q * q + c[(0, 1)] * c[(0, 1)]).sqrt();
-                        *flag = [m + r, m - r].iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
-                    }
-                }
+                *flag = stretched(f, f_remap, remap_tol);
                 if !(j.is_finite() && j > 0.0 && x.x.is_finite() && x.y.is_finite()) {
                     Some((p, j))
                 } else {
@@ -1133,26 +1140,7 @@ impl Model {
         }
 
         // 4. F-bar: patch Jacobians (eq. 11-12).
-        if self.settings.fbar {
-            fbar::patch_jacobians(
-                &self.points.patch,
-                &self.points.vol,
-                &self.points.vol0,
-                &mut self.vpatch,
-                &mut self.jbar,
-            );
-            for (j, h) in self.jp.iter_mut().zip(&self.points.hist) {
-                *j = h.fp.determinant();
-            }
-            fbar::point_jacobians(
-                &self.points.patch,
-                &self.points.vol0,
-                &self.jp,
-                &self.vpatch,
-                &mut self.jp_patch,
-                &mut self.jpt,
-            );
-        }
+        self.fbar_jacobians();
 
         // 6. Remapping where flagged, and LME at the new positions for every point.
         let old_time = self.time;

@@ -40,7 +40,7 @@
 //! above the soil's capacity under load control ends there, never in an endless loop.
 
 use crate::fbar;
-use crate::integrator::{Model, StepError, StepReport};
+use crate::integrator::{point_increment, stretched, Model, StepError, StepReport};
 use crate::material::{Material, MaterialError, PlasticHistory, UpdateInput};
 use crate::{Mat3, Vec2};
 use faer::prelude::*;
@@ -518,17 +518,6 @@ impl Model {
             pattern.rows.extend_from_slice(c);
             pattern.start.push(pattern.rows.len());
         }
-        // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
-        let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
-        for b in 0..nn {
-            for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
-                for i in 0..2 {
-                    for m in 0..2 {
-                        pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
-                    }
-                }
-            }
-        }
         let fail = |what: &str| Failure { iterations: 0, residual: f64::NAN, reason: what.into() };
         if neq == 0 {
             return Err(fail("no free degree of freedom"));
@@ -540,6 +529,17 @@ impl Model {
         let (symbolic, argsort, lu) = match cached {
             Some(c) => (c.symbolic.clone(), c.argsort.clone(), c.lu.clone()),
             None => {
+                // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
+                let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
+                for b in 0..nn {
+                    for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
+                        for i in 0..2 {
+                            for m in 0..2 {
+                                pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
+                            }
+                        }
+                    }
+                }
                 let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_nonnegative_indices(neq, neq, &pairs)
                     .map_err(|e| fail(&format!("tangent pattern: {e:?}")))?;
                 let lu = SymbolicLu::try_new(symbolic.rb()).map_err(|e| fail(&format!("symbolic LU: {e:?}")))?;
@@ -598,21 +598,7 @@ impl Model {
 
     /// The trial kinematics of every point for the nodal increment `du`: `(l, dx)`.
     fn trial_kinematics(&self, du: &[Vec2]) -> Vec<(nalgebra::Matrix2<f64>, Vec2)> {
-        self.points
-            .shape
-            .par_iter()
-            .with_min_len(256)
-            .map(|s| {
-                let mut dx = Vec2::zeros();
-                let mut g = nalgebra::Matrix2::<f64>::zeros();
-                for ((&a, &n), gr) in s.ids.iter().zip(&s.n).zip(&s.grad) {
-                    let d = du[a as usize];
-                    dx += d * n;
-                    g += d * gr.transpose();
-                }
-                (g, dx)
-            })
-            .collect()
+        self.points.shape.par_iter().with_min_len(256).map(|s| point_increment(s, du)).collect()
     }
 
     /// `(J, dF33)` of a point for the trial `(l, dx)`.
@@ -649,12 +635,8 @@ impl Model {
         let fb = if self.settings.fbar { fbar::project(&f, j, jstar, self.kinematics()) } else { f };
         let sigma = mat.update(&UpdateInput { f: fb, dt }, &mut hist)?;
         let sig = if self.settings.fbar {
-            let r = jstar / j;
-            let pm = sigma.trace() / 3.0;
-            let dev = sigma - Mat3::identity() * pm;
             let bv = self.settings.volumetric_stabilization;
-            let ps = if bv > 0.0 { bv * mat.shear_modulus() * (j / jstar).ln() / j } else { 0.0 };
-            Mat3::identity() * (pm + ps) + dev * r
+            fbar::force_stress(&sigma, j, jstar, bv, if bv > 0.0 { mat.shear_modulus() } else { 0.0 })
         } else {
             sigma
         };
@@ -787,7 +769,6 @@ impl Model {
         let f_ext_norm = frame.f_ext.iter().map(|v| v.norm_squared()).sum::<f64>();
         f_int_norm = f_int_norm.max(f_ext_norm);
         let scale = f_int_norm.sqrt().max(frame.force_floor).max(1e-300);
-        let _ = t1;
         Ok((r, k, evals, scale))
     }
 
@@ -1025,17 +1006,8 @@ impl Model {
             if !pts.hist.is_empty() {
                 pts.hist[p] = e.hist;
             }
-            if remap_tol.is_finite() {
-                if let Some(inv) = pts.f_remap[p].try_inverse() {
-                    let rel = e.f * inv;
-                    let r2 = rel.fixed_view::<2, 2>(0, 0);
-                    let c = r2.transpose() * r2;
-                    let l = c.symmetric_eigenvalues();
-                    flags[p] = l.iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > remap_tol);
-                }
-            }
+            flags[p] = stretched(&e.f, &pts.f_remap[p], remap_tol);
         }
-        let t0 = self.time;
         let (remapped, nelder_mead) = self.after_increment(flags, t1)?;
         // Forces of the converged state (assemble recomputed them with the new functions; keep
         // those that are in equilibrium), and the reactions (no inertia).
@@ -1055,7 +1027,6 @@ impl Model {
         self.energies.external += w_ext;
         self.energies.kinetic = 0.0;
         self.last = StepReport { dt, dt_stable: self.stable_dt(), remapped, nelder_mead };
-        let _ = t0;
         Ok(())
     }
 }
