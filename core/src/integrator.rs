@@ -24,6 +24,7 @@ use crate::boundary::{PrescribedMotion, RigidLoad, Traction};
 use crate::contact::{Contact, NodeView};
 use crate::discretization::Mesh;
 use crate::fbar::{self, Kinematics};
+use crate::incidence::{sum_over_points, Incidence};
 use crate::lme::{self, LmeError, LmeParams, LmePath};
 use crate::material::{Material, MaterialError, MaterialModel, PlasticHistory, UpdateInput};
 use crate::neighbors::{support_radius, CellGrid};
@@ -393,6 +394,17 @@ pub struct Model {
     m_prev: Vec<f64>,
     /// Gershgorin row sums per node (scratch of the stable step).
     row_sum: Vec<f64>,
+    /// Which points' supports hold each node, for the deterministic parallel gathers of
+    /// [`Model::assemble`] and the stable step; rebuilt where a support changes.
+    pub(crate) incidence: crate::incidence::Incidence,
+    /// Whether a support changed since the incidence was built.
+    supports_changed: bool,
+    /// Per-point scratch of [`Model::assemble`]: `[v sigma_xx, v sigma_xy, v sigma_yx,
+    /// v sigma_yy, hoop force, Gershgorin weight, mass, 1/r]`.
+    point_terms: Vec<[f64; 8]>,
+    /// Per-node sums of [`Model::assemble`] and the per-thread buffers that build them.
+    node_sums: Vec<NodeSums>,
+    sum_buffers: Vec<Vec<NodeSums>>,
     /// Stable step for the next step \[s\].
     dt_stable: f64,
     /// The node whose Gershgorin row sets the stable step (see [`Model::stable_dt_limit`]).
@@ -414,6 +426,15 @@ pub struct Model {
     pub tangent_of: Option<usize>,
     /// The quasi-static mode's symbolic factorisation, kept while the tangent's pattern holds.
     pub(crate) qs_symbolic: Option<crate::quasi_static::SymbolicCache>,
+}
+
+/// What [`Model::assemble`] sums per node: internal force, gravity, lumped mass, Gershgorin row.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+struct NodeSums {
+    f: Vec2,
+    fe: Vec2,
+    m: f64,
+    r: f64,
 }
 
 /// The increment of a material point's displacement gradient and position from the nodal
@@ -578,6 +599,11 @@ impl Model {
             stab_k: Vec::new(),
             base_f: Vec::new(),
             row_sum: vec![0.0; nn],
+            incidence: Default::default(),
+            supports_changed: true,
+            point_terms: Vec::new(),
+            node_sums: vec![NodeSums::default(); nn],
+            sum_buffers: Vec::new(),
             dt_stable: 0.0,
             dt_limit_node: 0,
             power: Default::default(),
@@ -713,7 +739,7 @@ impl Model {
         let pts = &mut self.points;
         let cell_of = &pts.cell;
         let flags = &self.remap_flag;
-        let results: Vec<Result<(bool, bool), StepError>> = (
+        let results: Vec<Result<(bool, bool, bool), StepError>> = (
             pts.shape.par_iter_mut(),
             pts.x.par_iter(),
             pts.body.par_iter(),
@@ -791,15 +817,16 @@ impl Model {
                     }
                 }
                 let rep = rep.map_err(|source| StepError::Lme { step, time, point: p, source })?;
-                Ok(((remap || widened) && !all, rep.path == LmePath::NelderMead))
+                Ok(((remap || widened) && !all, rep.path == LmePath::NelderMead, remap || widened))
             })
             .collect();
         let mut remapped = 0;
         let mut nm = 0;
         for r in results {
-            let (a, b) = r?;
+            let (a, b, c) = r?;
             remapped += a as usize;
             nm += b as usize;
+            self.supports_changed |= c;
         }
         Ok((remapped, nm))
     }
@@ -810,10 +837,6 @@ impl Model {
     /// tractions at the current time, the cell stabilisation and the stable step itself.
     fn assemble(&mut self) {
         let n = &mut self.nodes;
-        n.mass.iter_mut().for_each(|v| *v = 0.0);
-        n.f_int.iter_mut().for_each(|v| *v = Vec2::zeros());
-        n.f_ext.iter_mut().for_each(|v| *v = Vec2::zeros());
-        self.row_sum.iter_mut().for_each(|v| *v = 0.0);
         let (m, fi, fe, rs) = (&mut n.mass, &mut n.f_int, &mut n.f_ext, &mut self.row_sum);
         let g = self.settings.gravity;
         let has_g = g.norm_squared() > 0.0;
@@ -821,26 +844,37 @@ impl Model {
         let beta_v = self.settings.volumetric_stabilization;
         let axi = self.settings.axisymmetric;
         let pts = &self.points;
-        let mut norms = [0.0f64; 256];
-        for p in 0..pts.x.len() {
+        // The incidence only serves the parallel sums; it follows the supports' changes.
+        if crate::incidence::parallel(pts.x.len()) && (self.supports_changed || self.incidence.nodes() != m.len()) {
+            self.incidence = Incidence::build(m.len(), pts.shape.iter().map(|s| s.ids.as_slice()));
+            self.supports_changed = false;
+        }
+        let materials = &self.materials;
+        let (jac, jpt) = (&self.jac, &self.jpt);
+        self.point_terms.resize(pts.x.len(), [0.0; 8]);
+        // Per point: the F-bar stress times the volume, the hoop force, the Gershgorin weight
+        // `v M_p sum_b |grad N_b|` and the mass, scattered into the nodes; the sums per node come
+        // in point order on any number of threads (`sum_over_points`).
+        let scatter = |p: usize, sums: &mut [NodeSums]| -> [f64; 8] {
             let s = &pts.shape[p];
-            let sig = &pts.stress[p];
             let v = pts.vol[p];
             let mp = pts.mass[p];
             // Axisymmetry: the hoop row of B adds N_a / r to every gradient norm of the bound.
             let ir = if axi { 1.0 / pts.x[p].x } else { 0.0 };
             // F-bar force consistent with the energy (section 2.2, fbar::force_stress).
+            let sig = &pts.stress[p];
             let sig = if fbar_on {
-                let g = if beta_v > 0.0 { self.materials[pts.material[p] as usize].shear_modulus() } else { 0.0 };
-                fbar::force_stress(sig, self.jac[p], self.jpt[p], beta_v, g)
+                let g = if beta_v > 0.0 { materials[pts.material[p] as usize].shear_modulus() } else { 0.0 };
+                fbar::force_stress(sig, jac[p], jpt[p], beta_v, g)
             } else {
                 *sig
             };
             let (sxx, sxy, syx, syy) = (sig[(0, 0)] * v, sig[(0, 1)] * v, sig[(1, 0)] * v, sig[(1, 1)] * v);
+            // The gradient norms of the row sums below (recomputed past 64 neighbours).
+            let mut norms = [0.0f64; 64];
             let mut gsum = 0.0;
             for (k, ((&a, gr), &nn)) in s.ids.iter().zip(&s.grad).zip(&s.n).enumerate() {
-                let a = a as usize;
-                let f = &mut fi[a];
+                let f = &mut sums[a as usize].f;
                 f.x += sxx * gr.x + sxy * gr.y;
                 f.y += syx * gr.x + syy * gr.y;
                 let gn = gr.norm() + nn * ir;
@@ -849,24 +883,54 @@ impl Model {
                 }
                 gsum += gn;
             }
+            // Hoop term of the radial internal force, v_p sigma_thetatheta N_a / r_p.
+            let st = if axi { sig[(2, 2)] * v * ir } else { 0.0 };
             if axi {
-                // Hoop term of the radial internal force, v_p sigma_thetatheta N_a / r_p.
-                let st = sig[(2, 2)] * v * ir;
                 for (&a, &n) in s.ids.iter().zip(&s.n) {
-                    fi[a as usize].x += st * n;
+                    sums[a as usize].f.x += st * n;
                 }
             }
             let j = v / pts.vol0[p];
-            let w = v * self.materials[pts.material[p] as usize].p_wave_modulus(j) * gsum;
+            let w = v * materials[pts.material[p] as usize].p_wave_modulus(j) * gsum;
             for (k, ((&a, &nn), gr)) in s.ids.iter().zip(&s.n).zip(&s.grad).enumerate() {
-                let a = a as usize;
-                m[a] += mp * nn;
-                rs[a] += w * if k < norms.len() { norms[k] } else { gr.norm() + nn * ir };
+                let sum = &mut sums[a as usize];
+                sum.m += mp * nn;
+                sum.r += w * if k < norms.len() { norms[k] } else { gr.norm() + nn * ir };
                 if has_g {
-                    fe[a] += g * (mp * nn);
+                    sum.fe += g * (mp * nn);
                 }
             }
-        }
+            [sxx, sxy, syx, syy, st, w, mp, ir]
+        };
+        // The same contributions one at a time, for the nodes that several threads share.
+        let add = |p: usize, k: usize, t: &[f64; 8], sum: &mut NodeSums| {
+            let s = &pts.shape[p];
+            let (gr, nn) = (s.grad[k], s.n[k]);
+            sum.f.x += t[0] * gr.x + t[1] * gr.y;
+            sum.f.y += t[2] * gr.x + t[3] * gr.y;
+            if axi {
+                sum.f.x += t[4] * nn;
+            }
+            sum.m += t[6] * nn;
+            sum.r += t[5] * (gr.norm() + nn * t[7]);
+            if has_g {
+                sum.fe += g * (t[6] * nn);
+            }
+        };
+        sum_over_points(
+            &self.incidence,
+            &mut self.point_terms,
+            &mut self.node_sums,
+            &mut self.sum_buffers,
+            scatter,
+            add,
+        );
+        (m.par_iter_mut(), fi.par_iter_mut(), fe.par_iter_mut(), rs.par_iter_mut(), self.node_sums.par_iter())
+            .into_par_iter()
+            .with_min_len(crate::incidence::PARALLEL_MIN)
+            .for_each(|(m, f, fe, r, s)| {
+                (*m, *f, *fe, *r) = (s.m, s.f, s.fe, s.r);
+            });
         // Rigid bases (a footing of fixed width in contact): external forces and their rows.
         let power = self.settings.stable_step == StableStep::Power;
         // The rows before the bases add theirs: their difference is the bases' springs, which the
@@ -913,6 +977,7 @@ impl Model {
                 mass: &self.nodes.mass,
                 springs: &springs,
                 axisymmetric: self.settings.axisymmetric,
+                incidence: &self.incidence,
             };
             lmax = self.power.lambda(&op, lmax, self.step);
         }

@@ -32,6 +32,7 @@ pub mod discretization;
 pub mod error;
 pub mod fbar;
 pub mod footing;
+pub mod incidence;
 pub mod integrator;
 pub mod lme;
 pub mod material;

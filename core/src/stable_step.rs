@@ -25,6 +25,7 @@
 //! Rigid bases add their penalty to the Gershgorin rows; their stiffness is added to `K x` as the
 //! same diagonal springs. Contact and walls act on the predictor kinematically (no stiffness).
 
+use crate::incidence::{sum_over_points, Incidence};
 use crate::integrator::Points;
 use crate::material::{Material, MaterialModel};
 use crate::Vec2;
@@ -59,14 +60,17 @@ pub struct Operator<'a> {
     /// Diagonal penalty springs per node \[N/m per m\] (rigid bases), or empty.
     pub springs: &'a [f64],
     pub axisymmetric: bool,
+    /// The nodes' incidence in the supports of `points` ([`Incidence::build`]).
+    pub incidence: &'a Incidence,
 }
 
 impl Operator<'_> {
-    /// `out = K x` (every node; nodes without mass get 0).
+    /// `out = K x` (every node; nodes without mass get 0): the stresses of `x` per point, then
+    /// summed per node in point order ([`sum_over_points`]: the same bits on any number of
+    /// threads).
     pub fn apply(&self, x: &[Vec2], out: &mut [Vec2]) {
-        out.iter_mut().for_each(|v| *v = Vec2::zeros());
         let pts = self.points;
-        for p in 0..pts.x.len() {
+        let scatter = |p: usize, out: &mut [Vec2]| -> [f64; 4] {
             let s = &pts.shape[p];
             let mat = &self.materials[pts.material[p] as usize];
             let v = pts.vol[p];
@@ -92,7 +96,16 @@ impl Operator<'_> {
                 o.x += s00 * gr.x + s01 * gr.y + st * n;
                 o.y += s01 * gr.x + s11 * gr.y;
             }
-        }
+            [s00, s11, s01, st]
+        };
+        let add = |p: usize, k: usize, t: &[f64; 4], o: &mut Vec2| {
+            let s = &pts.shape[p];
+            let (gr, n) = (s.grad[k], s.n[k]);
+            o.x += t[0] * gr.x + t[2] * gr.y + t[3] * n;
+            o.y += t[2] * gr.x + t[1] * gr.y;
+        };
+        let mut terms = vec![[0.0; 4]; pts.x.len()];
+        sum_over_points(self.incidence, &mut terms, out, &mut Vec::new(), scatter, add);
         for ((o, xa), &k) in out.iter_mut().zip(x).zip(self.springs) {
             *o += xa * k;
         }

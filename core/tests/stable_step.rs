@@ -4,6 +4,7 @@
 //! above it.
 
 use nalgebra::{DMatrix, SymmetricEigen};
+use otm_core::incidence::Incidence;
 use otm_core::integrator::StableStep;
 use otm_core::scene::Scene;
 use otm_core::stable_step::{Operator, PowerEstimate};
@@ -45,12 +46,14 @@ fn the_power_estimate_finds_the_largest_eigenvalue_of_the_operator() {
         ("compression_cylinder", vec![("mesh.divisions", "3")]),
     ] {
         let model = scene(name, &sets).build().unwrap();
+        let incidence = Incidence::build(model.nodes.x.len(), model.points.shape.iter().map(|s| s.ids.as_slice()));
         let op = Operator {
             points: &model.points,
             materials: &model.materials,
             mass: &model.nodes.mass,
             springs: &[],
             axisymmetric: model.settings.axisymmetric,
+            incidence: &incidence,
         };
         let (exact, asym) = dense_lambda_max(&op);
         let mut p = PowerEstimate::default();
