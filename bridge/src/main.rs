@@ -20,6 +20,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 mod curve;
+mod memory;
 mod report;
 
 #[derive(Parser)]
@@ -333,6 +334,8 @@ fn run(
         return run_cosim(scene, h, &cfg, &out, json, quiet);
     }
     let end = scene.solver.end_time;
+    memory::reset_peak();
+    let resident_before = memory::resident();
     let mut sim = Simulation::new(scene).context("building the model")?;
     let mut outputs = Outputs::open(&cfg, &sim.scene, &sim.model).context("opening the outputs")?;
     // Ctrl-C stops after the step, finishes the outputs and writes the history (exit status 130).
@@ -388,6 +391,18 @@ fn run(
     let summary = res.with_context(|| format!("run stopped; history so far in {}", csv_path.display()))?;
     fin.context("outputs")?;
     print_summary(&summary, &sim);
+    if let Some(peak) = memory::peak() {
+        let per_point = memory::per_point(resident_before, Some(peak), summary.material_points);
+        println!(
+            "peak memory      {:.1} MiB{}",
+            peak as f64 / (1024.0 * 1024.0),
+            per_point.map_or(String::new(), |b| format!(
+                " ({:.2} kB per material point above the {:.1} MiB before the model)",
+                b / 1e3,
+                resident_before.unwrap_or(0) as f64 / (1024.0 * 1024.0)
+            ))
+        );
+    }
     if out_seconds > 0.0 {
         println!(
             "outputs          {:.3} s of {:.3} s wall ({:.1}% of the run)",

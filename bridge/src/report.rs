@@ -171,6 +171,10 @@ pub struct Row {
     pub unit: String,
     pub reference: f64,
     pub relative_error: f64,
+    /// Peak resident memory of the run \[MiB\] (NaN where unknown).
+    pub peak_rss_mib: f64,
+    /// Peak less the resident memory before the model, over the material points \[bytes\].
+    pub bytes_per_point: f64,
 }
 
 fn machine() -> String {
@@ -226,6 +230,8 @@ fn read_csv(path: &Path) -> Result<Vec<Row>> {
             unit: f(8),
             reference: n(9),
             relative_error: n(10),
+            peak_rss_mib: n(11),
+            bytes_per_point: n(12),
         });
     }
     Ok(rows)
@@ -255,6 +261,8 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
                 sets.push(("body.0.mesh.divisions".to_string(), (d * num / den).max(1).to_string()));
             }
             let scene = Scene::from_file_with(&path, &sets).with_context(|| format!("scene {}", case.scene))?;
+            crate::memory::reset_peak();
+            let before = crate::memory::resident();
             let mut sim = Simulation::new(scene)?;
             eprint!("report: {} divisions {d} ... ", case.label);
             let summary = match sim.run(|_| {}) {
@@ -265,6 +273,9 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
                 }
             };
             eprintln!("{:.1} s", summary.wall_time_s);
+            let peak = crate::memory::peak();
+            let peak_rss_mib = peak.map_or(f64::NAN, |b| b as f64 / (1024.0 * 1024.0));
+            let bytes_per_point = crate::memory::per_point(before, peak, summary.material_points).unwrap_or(f64::NAN);
             for r in &summary.results {
                 if let (Some(reference), Some(err)) = (r.reference, r.relative_error) {
                     rows.push(Row {
@@ -279,6 +290,8 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
                         unit: r.unit.clone(),
                         reference,
                         relative_error: err,
+                        peak_rss_mib,
+                        bytes_per_point,
                     });
                 }
             }
@@ -308,6 +321,8 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
         "unit",
         "reference",
         "relative_error",
+        "peak_rss_mib",
+        "bytes_per_point",
     ])?;
     for r in rows {
         w.write_record([
@@ -322,6 +337,8 @@ fn write_csv(rows: &[Row], path: &Path) -> Result<()> {
             r.unit.clone(),
             format!("{:.6e}", r.reference),
             format!("{:.5e}", r.relative_error),
+            format!("{:.1}", r.peak_rss_mib),
+            format!("{:.0}", r.bytes_per_point),
         ])?;
     }
     crate::write_atomic(path, &w.into_inner()?)
@@ -337,6 +354,33 @@ fn write_md(rows: &[Row], quick: bool, only: &[String], path: &Path) -> Result<(
     }
     writeln!(s, "Regenerate with `cargo run --release -- report` (`--quick` for the CI subset).")?;
     writeln!(s)?;
+    // Memory of the finest run of every case (the rows of one run share it).
+    let mut finest: Vec<&Row> = Vec::new();
+    for r in rows.iter().filter(|r| r.peak_rss_mib.is_finite()) {
+        match finest.iter_mut().find(|f| f.case == r.case) {
+            Some(f) if r.divisions > f.divisions => *f = r,
+            Some(_) => {}
+            None => finest.push(r),
+        }
+    }
+    if !finest.is_empty() {
+        writeln!(
+            s,
+            "Memory of each case's finest run: the peak resident set, and the peak less the resident memory before \
+             the model over the material points."
+        )?;
+        writeln!(s)?;
+        writeln!(s, "| case | divisions | points | peak resident [MiB] | bytes per point |")?;
+        writeln!(s, "|---|---:|---:|---:|---:|")?;
+        for r in finest {
+            writeln!(
+                s,
+                "| {} | {} | {} | {:.1} | {:.0} |",
+                r.case, r.divisions, r.material_points, r.peak_rss_mib, r.bytes_per_point
+            )?;
+        }
+        writeln!(s)?;
+    }
     writeln!(s, "| case | result | divisions | nodes | points | steps | wall time [s] | value | reference | error |")?;
     writeln!(s, "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")?;
     for r in rows {
