@@ -24,9 +24,20 @@ pub fn peak() -> Option<u64> {
     status_bytes("VmHWM")
 }
 
-/// Reset the peak to the resident memory now; false where the kernel does not allow it (then
-/// [`peak`] is the process's peak).
+/// Return the allocator's free memory to the system (glibc keeps what an earlier run freed, and
+/// the next run would reuse it without raising the peak), then reset the peak to the resident
+/// memory now; false where the kernel does not allow it (then [`peak`] is the process's peak).
 pub fn reset_peak() -> bool {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    {
+        extern "C" {
+            fn malloc_trim(pad: usize) -> i32;
+        }
+        // SAFETY: malloc_trim only releases free heap pages; it has no preconditions.
+        unsafe {
+            malloc_trim(0);
+        }
+    }
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
 }
 

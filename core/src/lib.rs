@@ -34,6 +34,7 @@ pub mod fbar;
 pub mod footing;
 pub mod incidence;
 pub mod integrator;
+pub mod linear_solve;
 pub mod lme;
 pub mod material;
 pub mod neighbors;

@@ -27,11 +27,13 @@
 //! so Newton stays quadratic to the tolerances used here (checked against central differences of
 //! the residual in this module's tests).
 //!
-//! The linear systems are solved by faer's sparse LU (partial pivoting; the F-bar and
-//! non-associated Drucker-Prager tangents are not symmetric), sequentially. The symbolic
-//! factorisation (COLAMD ordering) is kept from one increment to the next while the pattern holds
-//! (no remap changed a support). A modified Newton that keeps the numeric factorisation while the
-//! residual falls fourfold per iteration saved 4% on footing_vm at 30 divisions: not kept.
+//! The linear systems are solved by [`crate::linear_solve`]: BiCGSTAB on the tangent itself,
+//! preconditioned by the Cholesky factor of its symmetric part, with faer's sparse LU (partial
+//! pivoting; the F-bar and non-associated Drucker-Prager tangents are not symmetric) where that
+//! factor does not exist or the iteration does not converge. The symbolic factorisations are kept
+//! from one increment to the next while the pattern holds (no remap changed a support). A
+//! modified Newton that kept the numeric LU while the residual fell fourfold per iteration saved
+//! 4% on footing_vm at 30 divisions: not kept.
 //!
 //! After convergence the increment is committed and Algorithm 2's remapping and LME update run at
 //! the new positions, as between two explicit steps. An increment that does not converge is cut
@@ -41,11 +43,11 @@
 
 use crate::fbar;
 use crate::integrator::{point_increment, stretched, Model, StepError, StepReport};
+use crate::linear_solve::{Factored, Structure};
 use crate::material::{Material, MaterialError, PlasticHistory, UpdateInput};
 use crate::{Mat3, Vec2};
 use faer::prelude::*;
-use faer::sparse::linalg::solvers::{Lu, SymbolicLu};
-use faer::sparse::{Pair, SparseColMat, SymbolicSparseColMat};
+use faer::sparse::Pair;
 use rayon::prelude::*;
 
 /// How a run advances in time.
@@ -149,9 +151,8 @@ struct Frame {
     /// Equation of every node component (-1: prescribed or inactive).
     eq: Vec<[isize; 2]>,
     neq: usize,
-    symbolic: SymbolicSparseColMat<usize>,
-    argsort: faer::sparse::Argsort<usize>,
-    lu: SymbolicLu<usize>,
+    /// The symbolic factorisations of the tangent ([`crate::linear_solve`]).
+    structure: Structure,
     /// Union of the supports of every patch, sorted.
     patch_nodes: Vec<Vec<u32>>,
     /// Points of every patch.
@@ -183,9 +184,7 @@ pub(crate) struct SymbolicCache {
     start: Vec<usize>,
     rows: Vec<u32>,
     eq: Vec<[isize; 2]>,
-    symbolic: SymbolicSparseColMat<usize>,
-    argsort: faer::sparse::Argsort<usize>,
-    lu: SymbolicLu<usize>,
+    structure: Structure,
 }
 
 /// A failed attempt: why (for the message) and how far it got.
@@ -268,9 +267,7 @@ impl Model {
             start: frame.pattern.start.clone(),
             rows: frame.pattern.rows.clone(),
             eq: frame.eq.clone(),
-            symbolic: frame.symbolic.clone(),
-            argsort: frame.argsort.clone(),
-            lu: frame.lu.clone(),
+            structure: frame.structure.clone(),
         });
         let nn = self.nodes.x.len();
         let tol = self.settings.newton.tolerance;
@@ -532,8 +529,8 @@ impl Model {
         // kept while the pattern and the equations are the same (no remap changed a support).
         let cached =
             self.qs_symbolic.as_ref().filter(|c| c.start == pattern.start && c.rows == pattern.rows && c.eq == eq);
-        let (symbolic, argsort, lu) = match cached {
-            Some(c) => (c.symbolic.clone(), c.argsort.clone(), c.lu.clone()),
+        let structure = match cached {
+            Some(c) => c.structure.clone(),
             None => {
                 // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
                 let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
@@ -546,10 +543,7 @@ impl Model {
                         }
                     }
                 }
-                let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_nonnegative_indices(neq, neq, &pairs)
-                    .map_err(|e| fail(&format!("tangent pattern: {e:?}")))?;
-                let lu = SymbolicLu::try_new(symbolic.rb()).map_err(|e| fail(&format!("symbolic LU: {e:?}")))?;
-                (symbolic, argsort, lu)
+                Structure::new(neq, &pairs).map_err(|e| fail(&e))?
             }
         };
         let shape = &self.points.shape;
@@ -586,9 +580,7 @@ impl Model {
             pattern,
             eq,
             neq,
-            symbolic,
-            argsort,
-            lu,
+            structure,
             patch_nodes,
             patch_points,
             du_presc,
@@ -930,7 +922,7 @@ impl Model {
 
     /// `dR/du` of the prescribed motion [`Model::tangent_of`] and of the first rigid load (see
     /// [`IncrementReport::stiffness`]), at the converged increment `du` to `t1`.
-    fn stiffnesses(&self, frame: &Frame, lu: &Lu<usize, f64>, k: &[[f64; 4]], du: &[Vec2], t1: f64) -> (f64, f64) {
+    fn stiffnesses(&self, frame: &Frame, lu: &Factored, k: &[[f64; 4]], du: &[Vec2], t1: f64) -> (f64, f64) {
         let nn = self.nodes.x.len();
         let rigid = self.rigid.first().map_or(f64::NAN, |r| {
             // The compliance of the footing's one degree of freedom under a unit load.
@@ -1097,19 +1089,15 @@ fn matvec(pat: &Pattern, k: &[[f64; 4]], v: &[Vec2]) -> Vec<Vec2> {
     out
 }
 
-/// Numeric LU of the free-free tangent.
-fn factor(frame: &Frame, k: &[[f64; 4]]) -> Result<Lu<usize, f64>, Failure> {
+/// The factored free-free tangent ([`crate::linear_solve`]).
+fn factor(frame: &Frame, k: &[[f64; 4]]) -> Result<Factored, Failure> {
     let vals: Vec<f64> = k.iter().flat_map(|b| b.iter().copied()).collect();
-    let fail = |what: String| Failure { iterations: 0, residual: f64::NAN, reason: what };
-    let mat = SparseColMat::new_from_argsort(frame.symbolic.clone(), &frame.argsort, &vals)
-        .map_err(|e| fail(format!("tangent: {e:?}")))?;
-    Lu::try_new_with_symbolic(frame.lu.clone(), mat.as_ref())
-        .map_err(|e| fail(format!("the tangent is singular ({e:?}): a mechanism or an unsupported body")))
+    frame.structure.factor(&vals).map_err(|reason| Failure { iterations: 0, residual: f64::NAN, reason })
 }
 
 /// Solve `K_ff x = rhs_f` (the rhs summed per equation); the result on every component (0 where
 /// there is no equation).
-fn solve(frame: &Frame, lu: &Lu<usize, f64>, rhs: &[Vec2]) -> Vec<Vec2> {
+fn solve(frame: &Frame, lu: &Factored, rhs: &[Vec2]) -> Vec<Vec2> {
     let mut b = Col::<f64>::zeros(frame.neq);
     for (a, e) in frame.eq.iter().enumerate() {
         for c in 0..2 {
