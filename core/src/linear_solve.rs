@@ -24,7 +24,7 @@ use faer::prelude::*;
 use faer::sparse::linalg::solvers::{Llt, Lu, SymbolicLlt, SymbolicLu};
 use faer::sparse::{Argsort, Pair, SparseColMat, SymbolicSparseColMat};
 use faer::{Par, Side};
-use std::sync::OnceLock;
+use std::sync::{Arc, OnceLock};
 
 /// Relative residual of the preconditioned iteration.
 pub const TOLERANCE: f64 = 1e-10;
@@ -37,7 +37,8 @@ pub(crate) struct Structure {
     pub neq: usize,
     pub symbolic: SymbolicSparseColMat<usize>,
     pub argsort: Argsort<usize>,
-    pub lu: SymbolicLu<usize>,
+    /// The LU's symbolic factorisation, made the first time an LU is needed (shared by clones).
+    lu: Arc<OnceLock<Result<SymbolicLu<usize>, String>>>,
     /// The lower triangle of `S`: its pattern, the map from `K`'s value slots, the weight of each
     /// slot (1 on the diagonal, 1/2 off it) and the Cholesky structure.
     sym_symbolic: SymbolicSparseColMat<usize>,
@@ -52,7 +53,6 @@ impl Structure {
     pub fn new(neq: usize, pairs: &[Pair<isize, isize>]) -> Result<Self, String> {
         let (symbolic, argsort) = SymbolicSparseColMat::try_new_from_nonnegative_indices(neq, neq, pairs)
             .map_err(|e| format!("tangent pattern: {e:?}"))?;
-        let lu = SymbolicLu::try_new(symbolic.rb()).map_err(|e| format!("symbolic LU: {e:?}"))?;
         let mut lower = Vec::with_capacity(pairs.len());
         let mut sym_weight = Vec::with_capacity(pairs.len());
         for p in pairs {
@@ -68,7 +68,16 @@ impl Structure {
         let (sym_symbolic, sym_argsort) = SymbolicSparseColMat::try_new_from_nonnegative_indices(neq, neq, &lower)
             .map_err(|e| format!("symmetric pattern: {e:?}"))?;
         let llt = SymbolicLlt::try_new(sym_symbolic.rb(), Side::Lower).map_err(|e| format!("symbolic LLT: {e:?}"))?;
-        Ok(Self { neq, symbolic, argsort, lu, sym_symbolic, sym_argsort, sym_weight, llt })
+        Ok(Self { neq, symbolic, argsort, lu: Arc::default(), sym_symbolic, sym_argsort, sym_weight, llt })
+    }
+
+    /// The LU's symbolic factorisation (COLAMD), made on first use: its fill is what the
+    /// preconditioned path avoids (footing_vm at 40 divisions: 64 to 105 ms to make).
+    fn symbolic_lu(&self) -> Result<&SymbolicLu<usize>, String> {
+        self.lu
+            .get_or_init(|| SymbolicLu::try_new(self.symbolic.rb()).map_err(|e| format!("symbolic LU: {e:?}")))
+            .as_ref()
+            .map_err(Clone::clone)
     }
 
     /// Factor the tangent with the values `vals` (one per slot of [`Structure::new`]'s pairs).
@@ -86,7 +95,7 @@ impl Structure {
                 lu: self.lu.clone(),
                 fallback: OnceLock::new(),
             }),
-            None => Ok(Factored::Lu(lu_of(&self.lu, &k)?)),
+            None => Ok(Factored::Lu(lu_of(self.symbolic_lu()?, &k)?)),
         }
     }
 }
@@ -131,7 +140,8 @@ pub(crate) enum Factored {
     Preconditioned {
         llt: Preconditioner,
         k: SparseColMat<usize, f64>,
-        lu: SymbolicLu<usize>,
+        /// The structure's LU symbolic factorisation, shared.
+        lu: Arc<OnceLock<Result<SymbolicLu<usize>, String>>>,
         fallback: OnceLock<Option<Lu<usize, f64>>>,
     },
 }
@@ -173,7 +183,12 @@ impl Factored {
                 if ok && x.iter().all(|v| v.is_finite()) {
                     return x;
                 }
-                match fallback.get_or_init(|| lu_of(lu, k).ok()) {
+                let symbolic = || {
+                    let s =
+                        lu.get_or_init(|| SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("symbolic LU: {e:?}")));
+                    s.as_ref().ok().and_then(|s| lu_of(s, k).ok())
+                };
+                match fallback.get_or_init(symbolic) {
                     Some(lu) => lu.solve(b),
                     None => x,
                 }
