@@ -176,6 +176,9 @@ struct Frame {
     direct: Vec<Vec<u32>>,
     /// Block index of every (support row, patch column) pair of a point, `ia * m + ib`.
     patch_idx: Vec<Vec<u32>>,
+    /// Block indices of the cell stabilisation's tangent of every point, in the order in which
+    /// [`Model::stabilization_qs`] adds to them (empty without the stabilisation).
+    stab_idx: Vec<Vec<u32>>,
 }
 
 /// The symbolic part of a frame, kept between increments while the pattern holds.
@@ -576,6 +579,33 @@ impl Model {
         } else {
             Vec::new()
         };
+        // The stabilisation's block indices in the order of its loops (see stabilization_qs).
+        let stab_idx: Vec<Vec<u32>> = if stab {
+            (0..np)
+                .into_par_iter()
+                .map(|p| {
+                    let (cell, ids) = (self.point_cell(p), &shape[p].ids);
+                    let mut v = Vec::new();
+                    let mut cols: Vec<u32> = Vec::new();
+                    for &a in cell {
+                        for c in std::iter::once(a).chain(ids.iter().copied()) {
+                            v.push(pattern.find(a as usize, c as usize) as u32);
+                            if !cols.contains(&c) {
+                                cols.push(c);
+                            }
+                        }
+                    }
+                    for &b in ids {
+                        for &c in &cols {
+                            v.push(pattern.find(b as usize, c as usize) as u32);
+                        }
+                    }
+                    v
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
         Ok(Frame {
             pattern,
             eq,
@@ -591,6 +621,7 @@ impl Model {
                 * crate::scene::bbox_size(&self.nodes.x0),
             direct,
             patch_idx,
+            stab_idx,
         })
     }
 
@@ -893,11 +924,13 @@ impl Model {
             // d d_a / d u_c = kp (delta_ac - N_c - grad N_c . w_a) I, w_a = F_n (X_a - X_p).
             let fnp = &self.points.f[p];
             let mut ssum: Vec<(u32, f64)> = Vec::new();
+            // The block indices of the adds below, in their order (Frame::stab_idx).
+            let mut idx = frame.stab_idx[p].iter().map(|&i| i as usize);
             for &a in cell {
                 let dx0 = x0[a as usize] - xp0;
                 let w = Vec2::new(fnp[(0, 0)] * dx0.x + fnp[(0, 1)] * dx0.y, fnp[(1, 0)] * dx0.x + fnp[(1, 1)] * dx0.y);
                 let mut add = |c: u32, v: f64| {
-                    let kk = &mut k[frame.pattern.find(a as usize, c as usize)];
+                    let kk = &mut k[idx.next().expect("a stabilisation index per add")];
                     kk[0] += v;
                     kk[3] += v;
                     match ssum.iter_mut().find(|(cc, _)| *cc == c) {
@@ -910,9 +943,9 @@ impl Model {
                     add(c, -kp * (nc + gc.dot(&w)));
                 }
             }
-            for (&b, &nb) in s.ids.iter().zip(&s.n) {
-                for &(c, v) in &ssum {
-                    let kk = &mut k[frame.pattern.find(b as usize, c as usize)];
+            for &nb in &s.n {
+                for &(_, v) in &ssum {
+                    let kk = &mut k[idx.next().expect("a stabilisation index per add")];
                     kk[0] -= nb * v;
                     kk[3] -= nb * v;
                 }
