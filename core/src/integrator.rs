@@ -399,6 +399,9 @@ pub struct Model {
     pub(crate) incidence: crate::incidence::Incidence,
     /// Whether a support changed since the incidence was built.
     supports_changed: bool,
+    /// Counts the steps (or increments) in which a support changed: the quasi-static mode keeps
+    /// its tangent's pattern while it stays.
+    pub(crate) supports_generation: u64,
     /// Per-point scratch of [`Model::assemble`]: `[v sigma_xx, v sigma_xy, v sigma_yx,
     /// v sigma_yy, hoop force, Gershgorin weight, mass, 1/r]`.
     point_terms: Vec<[f64; 8]>,
@@ -601,6 +604,7 @@ impl Model {
             row_sum: vec![0.0; nn],
             incidence: Default::default(),
             supports_changed: true,
+            supports_generation: 0,
             point_terms: Vec::new(),
             node_sums: vec![NodeSums::default(); nn],
             sum_buffers: Vec::new(),
@@ -822,11 +826,16 @@ impl Model {
             .collect();
         let mut remapped = 0;
         let mut nm = 0;
+        let mut changed = false;
         for r in results {
             let (a, b, c) = r?;
             remapped += a as usize;
             nm += b as usize;
-            self.supports_changed |= c;
+            changed |= c;
+        }
+        if changed {
+            self.supports_changed = true;
+            self.supports_generation += 1;
         }
         Ok((remapped, nm))
     }

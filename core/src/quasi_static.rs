@@ -30,10 +30,12 @@
 //! The linear systems are solved by [`crate::linear_solve`]: BiCGSTAB on the tangent itself,
 //! preconditioned by the Cholesky factor of its symmetric part, with faer's sparse LU (partial
 //! pivoting; the F-bar and non-associated Drucker-Prager tangents are not symmetric) where that
-//! factor does not exist or the iteration does not converge. The symbolic factorisations are kept
-//! from one increment to the next while the pattern holds (no remap changed a support). A
-//! modified Newton that kept the numeric LU while the residual fell fourfold per iteration saved
-//! 4% on footing_vm at 30 divisions: not kept.
+//! factor does not exist or the iteration does not converge. The tangent's pattern, the block
+//! indices of the points' terms and the symbolic factorisations are kept from one increment to
+//! the next while no support changed (no remap or widening since: `Model::supports_generation`)
+//! and the equations are the same; Cook's membrane at 32 divisions spent 1.4 s of 11 s building
+//! them afresh every increment. A modified Newton that kept the numeric LU while the residual
+//! fell fourfold per iteration saved 4% on footing_vm at 30 divisions: not kept.
 //!
 //! After convergence the increment is committed and Algorithm 2's remapping and LME update run at
 //! the new positions, as between two explicit steps. An increment that does not converge is cut
@@ -49,6 +51,7 @@ use crate::{Mat3, Vec2};
 use faer::prelude::*;
 use faer::sparse::Pair;
 use rayon::prelude::*;
+use std::sync::Arc;
 
 /// How a run advances in time.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -131,7 +134,7 @@ struct PointEval {
 
 /// Block (2x2 per node pair) sparsity of the tangent, column-major: for column node `b`,
 /// `rows[start[b]..start[b+1]]` are its row nodes, sorted.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 struct Pattern {
     start: Vec<usize>,
     rows: Vec<u32>,
@@ -147,16 +150,13 @@ impl Pattern {
 
 /// Everything an increment holds fixed: the pattern, the equation numbers, the symbolic LU.
 struct Frame {
-    pattern: Pattern,
+    /// The pattern and the block indices of the points' terms.
+    topo: Arc<Topology>,
     /// Equation of every node component (-1: prescribed or inactive).
     eq: Vec<[isize; 2]>,
     neq: usize,
     /// The symbolic factorisations of the tangent ([`crate::linear_solve`]).
     structure: Structure,
-    /// Union of the supports of every patch, sorted.
-    patch_nodes: Vec<Vec<u32>>,
-    /// Points of every patch.
-    patch_points: Vec<Vec<u32>>,
     /// Nodes whose component is prescribed, the prescribed increment there.
     du_presc: Vec<Vec2>,
     f_ext: Vec<Vec2>,
@@ -172,6 +172,16 @@ struct Frame {
     /// modulus times the model's size, so that an unloaded state (a held zero settlement) is in
     /// equilibrium at round-off instead of chasing a relative residual of nothing.
     force_floor: f64,
+}
+
+/// The tangent's block pattern and the block indices of the points' terms in it.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Topology {
+    pattern: Pattern,
+    /// Union of the supports of every patch, sorted.
+    patch_nodes: Vec<Vec<u32>>,
+    /// Points of every patch.
+    patch_points: Vec<Vec<u32>>,
     /// Block index of every (row, column) pair of a point's support, `ib * n + ia`.
     direct: Vec<Vec<u32>>,
     /// Block index of every (support row, patch column) pair of a point, `ia * m + ib`.
@@ -184,8 +194,9 @@ struct Frame {
 /// The symbolic part of a frame, kept between increments while the pattern holds.
 #[derive(Debug, Clone)]
 pub(crate) struct SymbolicCache {
-    start: Vec<usize>,
-    rows: Vec<u32>,
+    /// [`Model`]'s support generation the topology was built at.
+    generation: u64,
+    topology: Arc<Topology>,
     eq: Vec<[isize; 2]>,
     structure: Structure,
 }
@@ -267,8 +278,8 @@ impl Model {
         let dt = t1 - self.time;
         let frame = self.frame(t1)?;
         self.qs_symbolic = Some(SymbolicCache {
-            start: frame.pattern.start.clone(),
-            rows: frame.pattern.rows.clone(),
+            generation: self.supports_generation,
+            topology: frame.topo.clone(),
             eq: frame.eq.clone(),
             structure: frame.structure.clone(),
         });
@@ -300,7 +311,7 @@ impl Model {
         } else {
             let zero = vec![Vec2::zeros(); nn];
             let (r0, k0, _, _) = self.evaluate(&frame, &zero, t1, dt)?;
-            let kd = matvec(&frame.pattern, &k0, &du);
+            let kd = matvec(&frame.topo.pattern, &k0, &du);
             let rhs: Vec<Vec2> = r0.iter().zip(&kd).map(|(a, b)| a + b).collect();
             let l = factor(&frame, &k0)?;
             let d = solve(&frame, &l, &rhs);
@@ -456,172 +467,180 @@ impl Model {
             }
             f_ext[r.nodes[0] as usize][r.component] += r.mass * g[r.component];
         }
-        // Patches and their supports.
-        let npatch = self.points.patch.iter().map(|&q| q as usize + 1).max().unwrap_or(0);
-        let mut patch_points = vec![Vec::new(); npatch];
-        for p in 0..np {
-            patch_points[self.points.patch[p] as usize].push(p as u32);
-        }
-        let patch_nodes: Vec<Vec<u32>> = patch_points
-            .iter()
-            .map(|pts| {
-                let mut v: Vec<u32> =
-                    pts.iter().flat_map(|&p| self.points.shape[p as usize].ids.iter().copied()).collect();
-                v.sort_unstable();
-                v.dedup();
-                v
-            })
-            .collect();
-        // Rows and columns of every point's block: the support and its cell (stabilisation); the
-        // columns add the patch's supports (F-bar).
-        let stab = self.settings.stabilization > 0.0;
-        let fbar_on = self.settings.fbar;
-        let row_set = |p: usize| -> Vec<u32> {
-            let mut v = self.points.shape[p].ids.clone();
-            if stab {
-                v.extend(self.point_cell(p).iter().copied());
-                v.sort_unstable();
-                v.dedup();
-            }
-            v
-        };
-        let mut col_points: Vec<Vec<u32>> = vec![Vec::new(); nn];
-        for p in 0..np {
-            let mut cols = row_set(p);
-            if fbar_on {
-                cols.extend(patch_nodes[self.points.patch[p] as usize].iter().copied());
-                cols.sort_unstable();
-                cols.dedup();
-            }
-            for &b in &cols {
-                col_points[b as usize].push(p as u32);
-            }
-        }
-        let rows_of: Vec<Vec<u32>> = (0..np).into_par_iter().map(row_set).collect();
-        let mut extra: Vec<Vec<u32>> = vec![Vec::new(); nn];
-        for pm in &self.prescribed {
-            if let Some(b) = &pm.base {
-                for &[a, c] in &b.edges {
-                    extra[a as usize].extend([a, c]);
-                    extra[c as usize].extend([a, c]);
-                }
-            }
-        }
-        let cols: Vec<Vec<u32>> = (0..nn)
-            .into_par_iter()
-            .map(|b| {
-                let mut v: Vec<u32> = col_points[b].iter().flat_map(|&p| rows_of[p as usize].iter().copied()).collect();
-                v.extend(extra[b].iter().copied());
-                v.push(b as u32);
-                v.sort_unstable();
-                v.dedup();
-                v
-            })
-            .collect();
-        let mut pattern = Pattern { start: Vec::with_capacity(nn + 1), rows: Vec::new() };
-        pattern.start.push(0);
-        for c in &cols {
-            pattern.rows.extend_from_slice(c);
-            pattern.start.push(pattern.rows.len());
-        }
         let fail = |what: &str| Failure { iterations: 0, residual: f64::NAN, reason: what.into() };
         if neq == 0 {
             return Err(fail("no free degree of freedom"));
         }
-        // The symbolic factorisation (fill-reducing ordering included) of the last increment is
-        // kept while the pattern and the equations are the same (no remap changed a support).
-        let cached =
-            self.qs_symbolic.as_ref().filter(|c| c.start == pattern.start && c.rows == pattern.rows && c.eq == eq);
-        let structure = match cached {
-            Some(c) => c.structure.clone(),
+        // The pattern and everything indexed by it, kept while no support changed since the
+        // last increment and the equations are the same (the usual case between remaps).
+        let cached = self
+            .qs_symbolic
+            .as_ref()
+            .filter(|c| c.generation == self.supports_generation && c.eq == eq)
+            .map(|c| (c.topology.clone(), c.structure.clone()));
+        let (topology, structure) = match cached {
+            Some(t) => t,
             None => {
-                // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
-                let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
-                for b in 0..nn {
-                    for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
-                        for i in 0..2 {
-                            for m in 0..2 {
-                                pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
-                            }
+                // Patches and their supports.
+                let npatch = self.points.patch.iter().map(|&q| q as usize + 1).max().unwrap_or(0);
+                let mut patch_points = vec![Vec::new(); npatch];
+                for p in 0..np {
+                    patch_points[self.points.patch[p] as usize].push(p as u32);
+                }
+                let patch_nodes: Vec<Vec<u32>> = patch_points
+                    .iter()
+                    .map(|pts| {
+                        let mut v: Vec<u32> =
+                            pts.iter().flat_map(|&p| self.points.shape[p as usize].ids.iter().copied()).collect();
+                        v.sort_unstable();
+                        v.dedup();
+                        v
+                    })
+                    .collect();
+                // Rows and columns of every point's block: the support and its cell (stabilisation); the
+                // columns add the patch's supports (F-bar).
+                let stab = self.settings.stabilization > 0.0;
+                let fbar_on = self.settings.fbar;
+                let row_set = |p: usize| -> Vec<u32> {
+                    let mut v = self.points.shape[p].ids.clone();
+                    if stab {
+                        v.extend(self.point_cell(p).iter().copied());
+                        v.sort_unstable();
+                        v.dedup();
+                    }
+                    v
+                };
+                let mut col_points: Vec<Vec<u32>> = vec![Vec::new(); nn];
+                for p in 0..np {
+                    let mut cols = row_set(p);
+                    if fbar_on {
+                        cols.extend(patch_nodes[self.points.patch[p] as usize].iter().copied());
+                        cols.sort_unstable();
+                        cols.dedup();
+                    }
+                    for &b in &cols {
+                        col_points[b as usize].push(p as u32);
+                    }
+                }
+                let rows_of: Vec<Vec<u32>> = (0..np).into_par_iter().map(row_set).collect();
+                let mut extra: Vec<Vec<u32>> = vec![Vec::new(); nn];
+                for pm in &self.prescribed {
+                    if let Some(b) = &pm.base {
+                        for &[a, c] in &b.edges {
+                            extra[a as usize].extend([a, c]);
+                            extra[c as usize].extend([a, c]);
                         }
                     }
                 }
-                Structure::new(neq, &pairs).map_err(|e| fail(&e))?
+                let cols: Vec<Vec<u32>> = (0..nn)
+                    .into_par_iter()
+                    .map(|b| {
+                        let mut v: Vec<u32> =
+                            col_points[b].iter().flat_map(|&p| rows_of[p as usize].iter().copied()).collect();
+                        v.extend(extra[b].iter().copied());
+                        v.push(b as u32);
+                        v.sort_unstable();
+                        v.dedup();
+                        v
+                    })
+                    .collect();
+                let mut pattern = Pattern { start: Vec::with_capacity(nn + 1), rows: Vec::new() };
+                pattern.start.push(0);
+                for c in &cols {
+                    pattern.rows.extend_from_slice(c);
+                    pattern.start.push(pattern.rows.len());
+                }
+                // The symbolic factorisation (fill-reducing ordering included) of the last increment is
+                // kept while the pattern and the equations are the same (no remap changed a support).
+                let cached = self.qs_symbolic.as_ref().filter(|c| c.topology.pattern == pattern && c.eq == eq);
+                let structure = match cached {
+                    Some(c) => c.structure.clone(),
+                    None => {
+                        // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
+                        let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
+                        for b in 0..nn {
+                            for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
+                                for i in 0..2 {
+                                    for m in 0..2 {
+                                        pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
+                                    }
+                                }
+                            }
+                        }
+                        Structure::new(neq, &pairs).map_err(|e| fail(&e))?
+                    }
+                };
+                let shape = &self.points.shape;
+                let direct: Vec<Vec<u32>> = shape
+                    .par_iter()
+                    .map(|s| {
+                        let mut v = Vec::with_capacity(s.ids.len() * s.ids.len());
+                        for &b in &s.ids {
+                            for &a in &s.ids {
+                                v.push(pattern.find(a as usize, b as usize) as u32);
+                            }
+                        }
+                        v
+                    })
+                    .collect();
+                let patch_idx: Vec<Vec<u32>> = if fbar_on {
+                    (0..np)
+                        .into_par_iter()
+                        .map(|p| {
+                            let nodes = &patch_nodes[self.points.patch[p] as usize];
+                            let mut v = Vec::with_capacity(shape[p].ids.len() * nodes.len());
+                            for &a in &shape[p].ids {
+                                for &b in nodes {
+                                    v.push(pattern.find(a as usize, b as usize) as u32);
+                                }
+                            }
+                            v
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                // The stabilisation's block indices in the order of its loops (see stabilization_qs).
+                let stab_idx: Vec<Vec<u32>> = if stab {
+                    (0..np)
+                        .into_par_iter()
+                        .map(|p| {
+                            let (cell, ids) = (self.point_cell(p), &shape[p].ids);
+                            let mut v = Vec::new();
+                            let mut cols: Vec<u32> = Vec::new();
+                            for &a in cell {
+                                for c in std::iter::once(a).chain(ids.iter().copied()) {
+                                    v.push(pattern.find(a as usize, c as usize) as u32);
+                                    if !cols.contains(&c) {
+                                        cols.push(c);
+                                    }
+                                }
+                            }
+                            for &b in ids {
+                                for &c in &cols {
+                                    v.push(pattern.find(b as usize, c as usize) as u32);
+                                }
+                            }
+                            v
+                        })
+                        .collect()
+                } else {
+                    Vec::new()
+                };
+                (Arc::new(Topology { pattern, patch_nodes, patch_points, direct, patch_idx, stab_idx }), structure)
             }
         };
-        let shape = &self.points.shape;
-        let direct: Vec<Vec<u32>> = shape
-            .par_iter()
-            .map(|s| {
-                let mut v = Vec::with_capacity(s.ids.len() * s.ids.len());
-                for &b in &s.ids {
-                    for &a in &s.ids {
-                        v.push(pattern.find(a as usize, b as usize) as u32);
-                    }
-                }
-                v
-            })
-            .collect();
-        let patch_idx: Vec<Vec<u32>> = if fbar_on {
-            (0..np)
-                .into_par_iter()
-                .map(|p| {
-                    let nodes = &patch_nodes[self.points.patch[p] as usize];
-                    let mut v = Vec::with_capacity(shape[p].ids.len() * nodes.len());
-                    for &a in &shape[p].ids {
-                        for &b in nodes {
-                            v.push(pattern.find(a as usize, b as usize) as u32);
-                        }
-                    }
-                    v
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
-        // The stabilisation's block indices in the order of its loops (see stabilization_qs).
-        let stab_idx: Vec<Vec<u32>> = if stab {
-            (0..np)
-                .into_par_iter()
-                .map(|p| {
-                    let (cell, ids) = (self.point_cell(p), &shape[p].ids);
-                    let mut v = Vec::new();
-                    let mut cols: Vec<u32> = Vec::new();
-                    for &a in cell {
-                        for c in std::iter::once(a).chain(ids.iter().copied()) {
-                            v.push(pattern.find(a as usize, c as usize) as u32);
-                            if !cols.contains(&c) {
-                                cols.push(c);
-                            }
-                        }
-                    }
-                    for &b in ids {
-                        for &c in &cols {
-                            v.push(pattern.find(b as usize, c as usize) as u32);
-                        }
-                    }
-                    v
-                })
-                .collect()
-        } else {
-            Vec::new()
-        };
         Ok(Frame {
-            pattern,
+            topo: topology,
             eq,
             neq,
             structure,
-            patch_nodes,
-            patch_points,
             du_presc,
             f_ext,
             jp: (0..np).map(|q| self.jp_of(q)).collect(),
             force_floor: 1e-8
                 * self.materials.iter().map(|m| m.p_wave_modulus(1.0)).fold(0.0, f64::max)
                 * crate::scene::bbox_size(&self.nodes.x0),
-            direct,
-            patch_idx,
-            stab_idx,
         })
     }
 
@@ -717,7 +736,7 @@ impl Model {
         let mut jstar = vec![1.0; np];
         let mut cpt = vec![0.0; np];
         if fbar_on {
-            for pp in &frame.patch_points {
+            for pp in &frame.topo.patch_points {
                 let (mut v, mut w) = (0.0, 0.0);
                 for &q in pp {
                     let q = q as usize;
@@ -777,7 +796,7 @@ impl Model {
                 f.y += o[2] * gr.x + o[3] * gr.y;
             }
         }
-        let mut k = tangent.then(|| vec![[0.0; 4]; frame.pattern.rows.len()]);
+        let mut k = tangent.then(|| vec![[0.0; 4]; frame.topo.pattern.rows.len()]);
         if let Some(k) = k.as_mut() {
             self.assemble_points(frame, &evals, &cpt, k);
         }
@@ -828,7 +847,7 @@ impl Model {
                 d_o.push(v);
             }
             let ns = s.ids.len();
-            let idx = &frame.direct[p];
+            let idx = &frame.topo.direct[p];
             for ib in 0..ns {
                 let v = &d_o[ib];
                 for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
@@ -845,7 +864,7 @@ impl Model {
         }
         // F-bar: J* of every point of a patch moves with the volume of the whole patch,
         // d J*_p / d u_b = c_p sum_q V0_q d J_q / d u_b.
-        for (pp, nodes) in frame.patch_points.iter().zip(&frame.patch_nodes) {
+        for (pp, nodes) in frame.topo.patch_points.iter().zip(&frame.topo.patch_nodes) {
             let mut dvol = vec![[0.0; 2]; nodes.len()];
             for &q in pp {
                 let q = q as usize;
@@ -865,7 +884,7 @@ impl Model {
                 let e = &evals[p];
                 let s = &pts.shape[p];
                 let t = &e.tan;
-                let idx = &frame.patch_idx[p];
+                let idx = &frame.topo.patch_idx[p];
                 let m = nodes.len();
                 for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
                     let w = [
@@ -925,7 +944,7 @@ impl Model {
             let fnp = &self.points.f[p];
             let mut ssum: Vec<(u32, f64)> = Vec::new();
             // The block indices of the adds below, in their order (Frame::stab_idx).
-            let mut idx = frame.stab_idx[p].iter().map(|&i| i as usize);
+            let mut idx = frame.topo.stab_idx[p].iter().map(|&i| i as usize);
             for &a in cell {
                 let dx0 = x0[a as usize] - xp0;
                 let w = Vec2::new(fnp[(0, 0)] * dx0.x + fnp[(0, 1)] * dx0.y, fnp[(1, 0)] * dx0.x + fnp[(1, 1)] * dx0.y);
@@ -983,9 +1002,9 @@ impl Model {
             e[a as usize][pm.component] = 1.0;
         }
         // K_pp - K_pf K_ff^-1 K_fp on the motion's nodes, summed.
-        let ke = matvec(&frame.pattern, k, &e);
+        let ke = matvec(&frame.topo.pattern, k, &e);
         let z = solve(frame, lu, &ke);
-        let kz = matvec(&frame.pattern, k, &z);
+        let kz = matvec(&frame.topo.pattern, k, &z);
         (pm.nodes.iter().map(|&a| ke[a as usize][pm.component] - kz[a as usize][pm.component]).sum(), rigid)
     }
 
@@ -1096,7 +1115,7 @@ fn base_terms(
                 for rc in 0..2 {
                     let d = -(f2[i][rc] - e.force[i][rc]) / h;
                     if d != 0.0 {
-                        k[frame.pattern.find(row, node)][2 * rc + comp] += d;
+                        k[frame.topo.pattern.find(row, node)][2 * rc + comp] += d;
                     }
                 }
             }
@@ -1197,7 +1216,7 @@ mod tests {
             .collect();
         let dt = t1 - m.time;
         let (_, k, _, _) = m.evaluate(&frame, &du, t1, dt).ok().expect("evaluate");
-        let kv = matvec(&frame.pattern, &k, &dir);
+        let kv = matvec(&frame.topo.pattern, &k, &dir);
         let lu = factor(&frame, &k).ok().expect("factor");
         let x = solve(&frame, &lu, &kv);
         let back: f64 = x.iter().zip(&dir).map(|(a, b)| (a - b).norm_squared()).sum::<f64>().sqrt()
