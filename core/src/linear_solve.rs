@@ -37,8 +37,8 @@ pub(crate) struct Structure {
     pub neq: usize,
     pub symbolic: SymbolicSparseColMat<usize>,
     pub argsort: Argsort<usize>,
-    /// The LU's symbolic factorisation, made the first time an LU is needed (shared by clones).
-    lu: Arc<OnceLock<Result<SymbolicLu<usize>, String>>>,
+    /// The LU's symbolic factorisation, made the first time an LU is needed.
+    lu: LazyLu,
     /// The lower triangle of `S`: its pattern, the map from `K`'s value slots, the weight of each
     /// slot (1 on the diagonal, 1/2 off it) and the Cholesky structure.
     sym_symbolic: SymbolicSparseColMat<usize>,
@@ -71,15 +71,6 @@ impl Structure {
         Ok(Self { neq, symbolic, argsort, lu: Arc::default(), sym_symbolic, sym_argsort, sym_weight, llt })
     }
 
-    /// The LU's symbolic factorisation (COLAMD), made on first use: its fill is what the
-    /// preconditioned path avoids (footing_vm at 40 divisions: 64 to 105 ms to make).
-    fn symbolic_lu(&self) -> Result<&SymbolicLu<usize>, String> {
-        self.lu
-            .get_or_init(|| SymbolicLu::try_new(self.symbolic.rb()).map_err(|e| format!("symbolic LU: {e:?}")))
-            .as_ref()
-            .map_err(Clone::clone)
-    }
-
     /// Factor the tangent with the values `vals` (one per slot of [`Structure::new`]'s pairs).
     pub fn factor(&self, vals: &[f64]) -> Result<Factored, String> {
         let k = SparseColMat::new_from_argsort(self.symbolic.clone(), &self.argsort, vals)
@@ -95,12 +86,23 @@ impl Structure {
                 lu: self.lu.clone(),
                 fallback: OnceLock::new(),
             }),
-            None => Ok(Factored::Lu(lu_of(self.symbolic_lu()?, &k)?)),
+            None => Ok(Factored::Lu(lu_of(&self.lu, &k)?)),
         }
     }
 }
 
-fn lu_of(symbolic: &SymbolicLu<usize>, k: &SparseColMat<usize, f64>) -> Result<Lu<usize, f64>, String> {
+/// The LU's symbolic factorisation (COLAMD), made on first use and shared by the clones of a
+/// [`Structure`]: its fill is what the preconditioned path avoids (footing_vm at 40 divisions: 64
+/// to 105 ms to make).
+type LazyLu = Arc<OnceLock<Result<SymbolicLu<usize>, String>>>;
+
+/// The LU of `k`, with the symbolic factorisation of `k`'s pattern from `symbolic` (made there
+/// on first use).
+fn lu_of(symbolic: &LazyLu, k: &SparseColMat<usize, f64>) -> Result<Lu<usize, f64>, String> {
+    let symbolic = symbolic
+        .get_or_init(|| SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("symbolic LU: {e:?}")))
+        .as_ref()
+        .map_err(Clone::clone)?;
     Lu::try_new_with_symbolic(symbolic.clone(), k.as_ref())
         .map_err(|e| format!("the tangent is singular ({e:?}): a mechanism or an unsupported body"))
 }
@@ -141,7 +143,7 @@ pub(crate) enum Factored {
         llt: Preconditioner,
         k: SparseColMat<usize, f64>,
         /// The structure's LU symbolic factorisation, shared.
-        lu: Arc<OnceLock<Result<SymbolicLu<usize>, String>>>,
+        lu: LazyLu,
         fallback: OnceLock<Option<Lu<usize, f64>>>,
     },
 }
@@ -183,12 +185,7 @@ impl Factored {
                 if ok && x.iter().all(|v| v.is_finite()) {
                     return x;
                 }
-                let symbolic = || {
-                    let s =
-                        lu.get_or_init(|| SymbolicLu::try_new(k.symbolic()).map_err(|e| format!("symbolic LU: {e:?}")));
-                    s.as_ref().ok().and_then(|s| lu_of(s, k).ok())
-                };
-                match fallback.get_or_init(symbolic) {
+                match fallback.get_or_init(|| lu_of(lu, k).ok()) {
                     Some(lu) => lu.solve(b),
                     None => x,
                 }
