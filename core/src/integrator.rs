@@ -397,11 +397,11 @@ pub struct Model {
     /// Which points' supports hold each node, for the deterministic parallel gathers of
     /// [`Model::assemble`] and the stable step; rebuilt where a support changes.
     pub(crate) incidence: crate::incidence::Incidence,
-    /// Whether a support changed since the incidence was built.
-    supports_changed: bool,
-    /// Counts the steps (or increments) in which a support changed: the quasi-static mode keeps
-    /// its tangent's pattern while it stays.
+    /// Counts the steps (or increments) in which a support changed: the incidence and the
+    /// quasi-static mode's tangent pattern are kept while it stays.
     pub(crate) supports_generation: u64,
+    /// The support generation the incidence was built at (None: not built).
+    incidence_generation: Option<u64>,
     /// Per-point scratch of [`Model::assemble`]: `[v sigma_xx, v sigma_xy, v sigma_yx,
     /// v sigma_yy, hoop force, Gershgorin weight, mass, 1/r]`.
     point_terms: Vec<[f64; 8]>,
@@ -603,8 +603,8 @@ impl Model {
             base_f: Vec::new(),
             row_sum: vec![0.0; nn],
             incidence: Default::default(),
-            supports_changed: true,
             supports_generation: 0,
+            incidence_generation: None,
             point_terms: Vec::new(),
             node_sums: vec![NodeSums::default(); nn],
             sum_buffers: Vec::new(),
@@ -834,7 +834,6 @@ impl Model {
             changed |= c;
         }
         if changed {
-            self.supports_changed = true;
             self.supports_generation += 1;
         }
         Ok((remapped, nm))
@@ -854,9 +853,11 @@ impl Model {
         let axi = self.settings.axisymmetric;
         let pts = &self.points;
         // The incidence only serves the parallel sums; it follows the supports' changes.
-        if crate::incidence::parallel(pts.x.len()) && (self.supports_changed || self.incidence.nodes() != m.len()) {
+        if crate::incidence::parallel(pts.x.len())
+            && (self.incidence_generation != Some(self.supports_generation) || self.incidence.nodes() != m.len())
+        {
             self.incidence = Incidence::build(m.len(), pts.shape.iter().map(|s| s.ids.as_slice()));
-            self.supports_changed = false;
+            self.incidence_generation = Some(self.supports_generation);
         }
         let materials = &self.materials;
         let (jac, jpt) = (&self.jac, &self.jpt);

@@ -480,155 +480,7 @@ impl Model {
             .map(|c| (c.topology.clone(), c.structure.clone()));
         let (topology, structure) = match cached {
             Some(t) => t,
-            None => {
-                // Patches and their supports.
-                let npatch = self.points.patch.iter().map(|&q| q as usize + 1).max().unwrap_or(0);
-                let mut patch_points = vec![Vec::new(); npatch];
-                for p in 0..np {
-                    patch_points[self.points.patch[p] as usize].push(p as u32);
-                }
-                let patch_nodes: Vec<Vec<u32>> = patch_points
-                    .iter()
-                    .map(|pts| {
-                        let mut v: Vec<u32> =
-                            pts.iter().flat_map(|&p| self.points.shape[p as usize].ids.iter().copied()).collect();
-                        v.sort_unstable();
-                        v.dedup();
-                        v
-                    })
-                    .collect();
-                // Rows and columns of every point's block: the support and its cell (stabilisation); the
-                // columns add the patch's supports (F-bar).
-                let stab = self.settings.stabilization > 0.0;
-                let fbar_on = self.settings.fbar;
-                let row_set = |p: usize| -> Vec<u32> {
-                    let mut v = self.points.shape[p].ids.clone();
-                    if stab {
-                        v.extend(self.point_cell(p).iter().copied());
-                        v.sort_unstable();
-                        v.dedup();
-                    }
-                    v
-                };
-                let mut col_points: Vec<Vec<u32>> = vec![Vec::new(); nn];
-                for p in 0..np {
-                    let mut cols = row_set(p);
-                    if fbar_on {
-                        cols.extend(patch_nodes[self.points.patch[p] as usize].iter().copied());
-                        cols.sort_unstable();
-                        cols.dedup();
-                    }
-                    for &b in &cols {
-                        col_points[b as usize].push(p as u32);
-                    }
-                }
-                let rows_of: Vec<Vec<u32>> = (0..np).into_par_iter().map(row_set).collect();
-                let mut extra: Vec<Vec<u32>> = vec![Vec::new(); nn];
-                for pm in &self.prescribed {
-                    if let Some(b) = &pm.base {
-                        for &[a, c] in &b.edges {
-                            extra[a as usize].extend([a, c]);
-                            extra[c as usize].extend([a, c]);
-                        }
-                    }
-                }
-                let cols: Vec<Vec<u32>> = (0..nn)
-                    .into_par_iter()
-                    .map(|b| {
-                        let mut v: Vec<u32> =
-                            col_points[b].iter().flat_map(|&p| rows_of[p as usize].iter().copied()).collect();
-                        v.extend(extra[b].iter().copied());
-                        v.push(b as u32);
-                        v.sort_unstable();
-                        v.dedup();
-                        v
-                    })
-                    .collect();
-                let mut pattern = Pattern { start: Vec::with_capacity(nn + 1), rows: Vec::new() };
-                pattern.start.push(0);
-                for c in &cols {
-                    pattern.rows.extend_from_slice(c);
-                    pattern.start.push(pattern.rows.len());
-                }
-                // The symbolic factorisation (fill-reducing ordering included) of the last increment is
-                // kept while the pattern and the equations are the same (no remap changed a support).
-                let cached = self.qs_symbolic.as_ref().filter(|c| c.topology.pattern == pattern && c.eq == eq);
-                let structure = match cached {
-                    Some(c) => c.structure.clone(),
-                    None => {
-                        // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
-                        let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
-                        for b in 0..nn {
-                            for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
-                                for i in 0..2 {
-                                    for m in 0..2 {
-                                        pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
-                                    }
-                                }
-                            }
-                        }
-                        Structure::new(neq, &pairs).map_err(|e| fail(&e))?
-                    }
-                };
-                let shape = &self.points.shape;
-                let direct: Vec<Vec<u32>> = shape
-                    .par_iter()
-                    .map(|s| {
-                        let mut v = Vec::with_capacity(s.ids.len() * s.ids.len());
-                        for &b in &s.ids {
-                            for &a in &s.ids {
-                                v.push(pattern.find(a as usize, b as usize) as u32);
-                            }
-                        }
-                        v
-                    })
-                    .collect();
-                let patch_idx: Vec<Vec<u32>> = if fbar_on {
-                    (0..np)
-                        .into_par_iter()
-                        .map(|p| {
-                            let nodes = &patch_nodes[self.points.patch[p] as usize];
-                            let mut v = Vec::with_capacity(shape[p].ids.len() * nodes.len());
-                            for &a in &shape[p].ids {
-                                for &b in nodes {
-                                    v.push(pattern.find(a as usize, b as usize) as u32);
-                                }
-                            }
-                            v
-                        })
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                // The stabilisation's block indices in the order of its loops (see stabilization_qs).
-                let stab_idx: Vec<Vec<u32>> = if stab {
-                    (0..np)
-                        .into_par_iter()
-                        .map(|p| {
-                            let (cell, ids) = (self.point_cell(p), &shape[p].ids);
-                            let mut v = Vec::new();
-                            let mut cols: Vec<u32> = Vec::new();
-                            for &a in cell {
-                                for c in std::iter::once(a).chain(ids.iter().copied()) {
-                                    v.push(pattern.find(a as usize, c as usize) as u32);
-                                    if !cols.contains(&c) {
-                                        cols.push(c);
-                                    }
-                                }
-                            }
-                            for &b in ids {
-                                for &c in &cols {
-                                    v.push(pattern.find(b as usize, c as usize) as u32);
-                                }
-                            }
-                            v
-                        })
-                        .collect()
-                } else {
-                    Vec::new()
-                };
-                (Arc::new(Topology { pattern, patch_nodes, patch_points, direct, patch_idx, stab_idx }), structure)
-            }
+            None => self.topology(&eq, neq)?,
         };
         Ok(Frame {
             topo: topology,
@@ -642,6 +494,161 @@ impl Model {
                 * self.materials.iter().map(|m| m.p_wave_modulus(1.0)).fold(0.0, f64::max)
                 * crate::scene::bbox_size(&self.nodes.x0),
         })
+    }
+
+    /// The tangent's block pattern of the increment with the equations `eq`, the block indices
+    /// of the points' terms in it, and its symbolic factorisations (those of the last increment
+    /// where the pattern and the equations are theirs).
+    fn topology(&self, eq: &[[isize; 2]], neq: usize) -> Result<(Arc<Topology>, Structure), Failure> {
+        let nn = self.nodes.x.len();
+        let np = self.points.x.len();
+        let fail = |what: &str| Failure { iterations: 0, residual: f64::NAN, reason: what.into() };
+        // Patches and their supports.
+        let npatch = self.points.patch.iter().map(|&q| q as usize + 1).max().unwrap_or(0);
+        let mut patch_points = vec![Vec::new(); npatch];
+        for p in 0..np {
+            patch_points[self.points.patch[p] as usize].push(p as u32);
+        }
+        let patch_nodes: Vec<Vec<u32>> = patch_points
+            .iter()
+            .map(|pts| {
+                let mut v: Vec<u32> =
+                    pts.iter().flat_map(|&p| self.points.shape[p as usize].ids.iter().copied()).collect();
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        // Rows and columns of every point's block: the support and its cell (stabilisation); the
+        // columns add the patch's supports (F-bar).
+        let stab = self.settings.stabilization > 0.0;
+        let fbar_on = self.settings.fbar;
+        let row_set = |p: usize| -> Vec<u32> {
+            let mut v = self.points.shape[p].ids.clone();
+            if stab {
+                v.extend(self.point_cell(p).iter().copied());
+                v.sort_unstable();
+                v.dedup();
+            }
+            v
+        };
+        let mut col_points: Vec<Vec<u32>> = vec![Vec::new(); nn];
+        for p in 0..np {
+            let mut cols = row_set(p);
+            if fbar_on {
+                cols.extend(patch_nodes[self.points.patch[p] as usize].iter().copied());
+                cols.sort_unstable();
+                cols.dedup();
+            }
+            for &b in &cols {
+                col_points[b as usize].push(p as u32);
+            }
+        }
+        let rows_of: Vec<Vec<u32>> = (0..np).into_par_iter().map(row_set).collect();
+        let mut extra: Vec<Vec<u32>> = vec![Vec::new(); nn];
+        for pm in &self.prescribed {
+            if let Some(b) = &pm.base {
+                for &[a, c] in &b.edges {
+                    extra[a as usize].extend([a, c]);
+                    extra[c as usize].extend([a, c]);
+                }
+            }
+        }
+        let cols: Vec<Vec<u32>> = (0..nn)
+            .into_par_iter()
+            .map(|b| {
+                let mut v: Vec<u32> = col_points[b].iter().flat_map(|&p| rows_of[p as usize].iter().copied()).collect();
+                v.extend(extra[b].iter().copied());
+                v.push(b as u32);
+                v.sort_unstable();
+                v.dedup();
+                v
+            })
+            .collect();
+        let mut pattern = Pattern { start: Vec::with_capacity(nn + 1), rows: Vec::new() };
+        pattern.start.push(0);
+        for c in &cols {
+            pattern.rows.extend_from_slice(c);
+            pattern.start.push(pattern.rows.len());
+        }
+        // The symbolic factorisation (fill-reducing ordering included) of the last increment is
+        // kept while the pattern and the equations are the same (no remap changed a support).
+        let cached = self.qs_symbolic.as_ref().filter(|c| c.topology.pattern == pattern && c.eq == eq);
+        let structure = match cached {
+            Some(c) => c.structure.clone(),
+            None => {
+                // Scalar pairs in block order (block k, entry (i, m) -> value 4 k + 2 i + m).
+                let mut pairs = Vec::with_capacity(4 * pattern.rows.len());
+                for b in 0..nn {
+                    for &a in &pattern.rows[pattern.start[b]..pattern.start[b + 1]] {
+                        for i in 0..2 {
+                            for m in 0..2 {
+                                pairs.push(Pair::new(eq[a as usize][i], eq[b][m]));
+                            }
+                        }
+                    }
+                }
+                Structure::new(neq, &pairs).map_err(|e| fail(&e))?
+            }
+        };
+        let shape = &self.points.shape;
+        let direct: Vec<Vec<u32>> = shape
+            .par_iter()
+            .map(|s| {
+                let mut v = Vec::with_capacity(s.ids.len() * s.ids.len());
+                for &b in &s.ids {
+                    for &a in &s.ids {
+                        v.push(pattern.find(a as usize, b as usize) as u32);
+                    }
+                }
+                v
+            })
+            .collect();
+        let patch_idx: Vec<Vec<u32>> = if fbar_on {
+            (0..np)
+                .into_par_iter()
+                .map(|p| {
+                    let nodes = &patch_nodes[self.points.patch[p] as usize];
+                    let mut v = Vec::with_capacity(shape[p].ids.len() * nodes.len());
+                    for &a in &shape[p].ids {
+                        for &b in nodes {
+                            v.push(pattern.find(a as usize, b as usize) as u32);
+                        }
+                    }
+                    v
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        // The stabilisation's block indices in the order of its loops (see stabilization_qs).
+        let stab_idx: Vec<Vec<u32>> = if stab {
+            (0..np)
+                .into_par_iter()
+                .map(|p| {
+                    let (cell, ids) = (self.point_cell(p), &shape[p].ids);
+                    let mut v = Vec::new();
+                    let mut cols: Vec<u32> = Vec::new();
+                    for &a in cell {
+                        for c in std::iter::once(a).chain(ids.iter().copied()) {
+                            v.push(pattern.find(a as usize, c as usize) as u32);
+                            if !cols.contains(&c) {
+                                cols.push(c);
+                            }
+                        }
+                    }
+                    for &b in ids {
+                        for &c in &cols {
+                            v.push(pattern.find(b as usize, c as usize) as u32);
+                        }
+                    }
+                    v
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Ok((Arc::new(Topology { pattern, patch_nodes, patch_points, direct, patch_idx, stab_idx }), structure))
     }
 
     /// The trial kinematics of every point for the nodal increment `du`: `(l, dx)`.
