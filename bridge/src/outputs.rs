@@ -71,28 +71,24 @@ impl OutputConfig {
         self.mcap.is_none() && self.zenoh.is_none() && self.rerun.is_none() && self.vtk.is_none()
     }
 
+    /// Every output with whether this build serves it (its cargo feature), in the order mcap,
+    /// zenoh, rerun, vtk.
+    const FEATURES: [(&'static str, bool); 4] = [
+        ("mcap", cfg!(feature = "mcap")),
+        ("zenoh", cfg!(feature = "zenoh")),
+        ("rerun", cfg!(feature = "rerun")),
+        ("vtk", cfg!(feature = "vtk")),
+    ];
+
     /// The outputs this build serves (its cargo features), in the order mcap, zenoh, rerun, vtk.
     pub fn built() -> Vec<&'static str> {
-        [
-            ("mcap", cfg!(feature = "mcap")),
-            ("zenoh", cfg!(feature = "zenoh")),
-            ("rerun", cfg!(feature = "rerun")),
-            ("vtk", cfg!(feature = "vtk")),
-        ]
-        .into_iter()
-        .filter_map(|(n, on)| on.then_some(n))
-        .collect()
+        Self::FEATURES.into_iter().filter_map(|(n, on)| on.then_some(n)).collect()
     }
 
     /// Refuse the outputs this build cannot serve.
     pub fn check_features(&self) -> Result<(), BridgeError> {
-        let want = [
-            ("mcap", self.mcap.is_some(), cfg!(feature = "mcap")),
-            ("zenoh", self.zenoh.is_some(), cfg!(feature = "zenoh")),
-            ("rerun", self.rerun.is_some(), cfg!(feature = "rerun")),
-            ("vtk", self.vtk.is_some(), cfg!(feature = "vtk")),
-        ];
-        for (name, asked, built) in want {
+        let asked = [self.mcap.is_some(), self.zenoh.is_some(), self.rerun.is_some(), self.vtk.is_some()];
+        for ((name, built), asked) in Self::FEATURES.into_iter().zip(asked) {
             if asked && !built {
                 return Err(BridgeError::Unsupported { output: name, feature: name });
             }

@@ -1563,4 +1563,24 @@ mod tests {
             assert!(e < 1e-4, "{name} {sets:?}: relative tangent error {e:.3e}");
         }
     }
+
+    /// The same on the plastic plateau, after 10 increments to u = 10 mm: the start state has
+    /// plastic history and most points of the mechanism yield in the trial. Measured: 2.4e-5 at
+    /// 6 and 3.3e-5 at 10 divisions. The probe is 1e-4 m: at 1e-6 m (strain increments of
+    /// about 1e-6, ten times [`FD_STEP`]) points that sit on the yield surface at the start of the
+    /// increment straddle the elastic-plastic kink of the return mapping, and the residual has no
+    /// derivative there (3.5e-2 at 10 divisions); that is the kink, not the tangent.
+    #[test]
+    fn the_tangent_is_the_derivative_of_the_residual_on_the_plastic_plateau() {
+        for div in ["6", "10"] {
+            let mut m = model("footing_vm", &[("mesh.divisions", div), ("solver.mode", "\"quasi_static\"")]);
+            for i in 1..=10 {
+                m.advance_quasi_static(0.2 * i as f64, |_, _| {}).expect("advance");
+            }
+            assert!(m.points.hist.iter().any(|h| h.eps_p > 1e-3), "the mechanism has yielded");
+            let e = tangent_error(&m, 2.2, 1e-4);
+            eprintln!("footing_vm at u = 10 mm, {div} divisions: relative tangent error {e:.3e}");
+            assert!(e < 1e-4, "{div} divisions: relative tangent error {e:.3e}");
+        }
+    }
 }

@@ -9,27 +9,10 @@ pub fn target_dir() -> PathBuf {
     exe.ancestors().nth(3).expect("<target>/<profile>/deps/<exe>").to_path_buf()
 }
 
-/// Whether `name` is one of the variables cargo sets for the program it runs (a test, `cargo
-/// run`): the package's name and version, its manifest folder, `OUT_DIR`, and so on.
-pub fn is_cargo_run_env(name: &str) -> bool {
-    ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_BIN_EXE_"].iter().any(|p| name.starts_with(p))
-        || matches!(
-            name,
-            "CARGO_CRATE_NAME"
-                | "CARGO_BIN_NAME"
-                | "CARGO_PRIMARY_PACKAGE"
-                | "CARGO_TARGET_TMPDIR"
-                | "CARGO_RUSTC_CURRENT_DIR"
-                | "OUT_DIR"
-        )
-}
+include!("cargo_run_env.rs");
 
 /// A `cargo` command (`$CARGO`, else `cargo` on the path) without the variables that cargo set
-/// for this test ([`is_cargo_run_env`]). Build scripts track some of them (ring's tracks
-/// `CARGO_PKG_NAME` and `CARGO_MANIFEST_DIR`): a cargo started with them sees them changed since
-/// the build from the shell, reruns those build scripts and rebuilds everything above them (ring,
-/// then Rerun's client and `otm`: 90 to 110 s on 2 cores, in every test binary that built `otm`
-/// or the FMU, and again in the next build from the shell).
+/// for this test ([`is_cargo_run_env`]: why).
 pub fn cargo() -> Command {
     let mut c = Command::new(std::env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     for (k, _) in std::env::vars_os() {

@@ -32,6 +32,8 @@ mod anyhow_free {
     }
 }
 
+include!("../../../tests/src/cargo_run_env.rs");
+
 fn main() {
     if let Err(e) = run() {
         eprintln!("package-fmu: error: {e}");
@@ -96,15 +98,9 @@ fn run() -> Result<()> {
     }
     let t = std::time::Instant::now();
     let mut build = Command::new(&cargo);
-    // Not with the variables `cargo run` set for this program (CARGO_PKG_NAME, CARGO_MANIFEST_DIR,
-    // ...): build scripts that track them (ring's) would see them changed since the last build
-    // from the shell, and cargo would rebuild ring, Rerun's client and the bridge (about 100 s).
+    // Not with the variables `cargo run` set for this program (`is_cargo_run_env`: why).
     for (k, _) in std::env::vars_os() {
-        let set_by_cargo_run = k.to_str().is_some_and(|k| {
-            ["CARGO_PKG_", "CARGO_MANIFEST_", "CARGO_BIN_EXE_"].iter().any(|p| k.starts_with(p))
-                || matches!(k, "CARGO_CRATE_NAME" | "CARGO_BIN_NAME" | "CARGO_PRIMARY_PACKAGE" | "OUT_DIR")
-        });
-        if set_by_cargo_run {
+        if k.to_str().is_some_and(is_cargo_run_env) {
             build.env_remove(&k);
         }
     }
