@@ -114,6 +114,13 @@ pub struct IncrementReport {
 
 /// Forward-difference step of the material tangent (dimensionless inputs of order 1).
 const FD_STEP: f64 = 1e-7;
+/// The fixed point of the trial's `J^p` ([`Frame::jp`]) holds where no point's changes by more
+/// than this in a pass. The pressure that 1e-10 would leave (the bulk modulus times it: 8 mPa on
+/// footing_dp's 83 MPa) is already far below Newton's tolerance, but it is noise in a difference
+/// quotient of the residual (the tangent test's 1e-8 m step read 8e-4 against 3e-5).
+const JP_TOLERANCE: f64 = 1e-12;
+/// Passes of that fixed point at most per evaluation (footing_dp: 1 to 11).
+const JP_PASSES: usize = 40;
 
 /// The response of one material point to a trial increment.
 #[derive(Debug, Clone, Default)]
@@ -123,6 +130,9 @@ struct PointEval {
     out: [f64; 5],
     /// `d out / d [l00, l01, l10, l11, dF33, J*]`.
     tan: [[f64; 6]; 5],
+    /// `d det F^p / d [l00, l01, l10, l11, dF33, J*]`: the plastic volume ratio's sensitivity,
+    /// for the tangent of the implicit `J*` (dilatant flow; [`Model::assemble_points`]).
+    tjp: [f64; 6],
     sigma: Mat3,
     hist: PlasticHistory,
     f: Mat3,
@@ -131,6 +141,50 @@ struct PointEval {
     /// `dF^-T` (in-plane) and `dF33` of the trial.
     dfit: nalgebra::Matrix2<f64>,
     d33: f64,
+}
+
+/// The linearisation of the implicit patch Jacobians of one patch (points `pp`): with
+/// `J*_i = v J^p_i / W`, `W = sum_q V0_q J^p_q`, `J^p_i = g_i(l_i, F33_i, J*_i)` and
+/// `s_i = dg_i / dJ*_i`,
+/// `dJ*_i (1 - (v/W) s_i) + (J*_i/W) sum_q V0_q s_q dJ*_q = c_i dv + (v/W) a_i - (J*_i/W) sum_q V0_q a_q`
+/// (`c_i = J^p_i / W`, `a_q` the direct part of `dJ^p_q`). Returns `gamma = A^-1 c` and
+/// `Gamma_iq = (v/W) (A^-1)_iq - (A^-1 J*)_i V0_q / W` (row-major), so that
+/// `dJ*_i = gamma_i dv + sum_q Gamma_iq a_q`; `None` where `A` is singular.
+fn implicit_jstar(
+    pp: &[u32],
+    evals: &[PointEval],
+    vol0: &[f64],
+    cpt: &[f64],
+    jstar: &[f64],
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let n = pp.len();
+    let q0 = pp[0] as usize;
+    // v / W = J*_i / J^p_i = J*_i / (c_i W): from any point, v/W = jstar / (cpt W) ... with
+    // cpt = J^p / W, v = J* / cpt; W = J^p / cpt.
+    let v = jstar[q0] / cpt[q0];
+    let w: f64 = pp.iter().map(|&q| vol0[q as usize] * evals[q as usize].hist.fp.determinant()).sum();
+    let vw = v / w;
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for (i, &qi) in pp.iter().enumerate() {
+        let qi = qi as usize;
+        for (k, &qk) in pp.iter().enumerate() {
+            let qk = qk as usize;
+            a[(i, k)] = jstar[qi] / w * vol0[qk] * evals[qk].tjp[5];
+        }
+        a[(i, i)] += 1.0 - vw * evals[qi].tjp[5];
+    }
+    let minv = a.try_inverse()?;
+    let c = nalgebra::DVector::from_iterator(n, pp.iter().map(|&q| cpt[q as usize]));
+    let js = nalgebra::DVector::from_iterator(n, pp.iter().map(|&q| jstar[q as usize]));
+    let gamma = &minv * c;
+    let mj = &minv * js;
+    let mut big = vec![0.0; n * n];
+    for i in 0..n {
+        for q in 0..n {
+            big[i * n + q] = vw * minv[(i, q)] - mj[i] * vol0[pp[q] as usize] / w;
+        }
+    }
+    Some((gamma.iter().copied().collect(), big))
 }
 
 /// Block (2x2 per node pair) sparsity of the tangent, column-major: for column node `b`,
@@ -161,14 +215,21 @@ struct Frame {
     /// Nodes whose component is prescribed, the prescribed increment there.
     du_presc: Vec<Vec2>,
     f_ext: Vec<Vec2>,
-    /// Plastic volume ratio `det F^p` of every point that F-bar's `J*` uses
-    /// ([`fbar::point_jacobians`]), held at the start of the increment as one explicit step holds
-    /// it. Under dilatant flow (footing_dp, psi = 20 deg) that is an increment-size effect the
-    /// explicit steps do not have: at 16 divisions the quasi-static peak reads -1.06% against the
-    /// dynamic run's +0.89% (-1.14% with 80 increments; without F-bar the two modes agree within
-    /// 0.5 points). Following the iterate's `det F^p` instead (a fixed point without its tangent)
-    /// made Newton stall near the peak.
+    /// Plastic volume ratio `det F^p` of every point at the start of the increment: the first
+    /// guess of the `J^p` that F-bar's `J*` uses ([`fbar::point_jacobians`]). Under dilatant flow
+    /// the residual takes `J*` with the `J^p` of the trial itself, a fixed point per evaluation
+    /// ([`Model::evaluate_with`]), and the tangent its linearisation ([`implicit_jstar`]): `J^p`
+    /// backward in time like the return mapping. Held at the start value, as one explicit step
+    /// holds it, it is an increment-size effect that the explicit steps do not have: footing_dp at
+    /// 16 divisions, 20 increments, read a peak of -1.06% against the dynamic run's +0.83%
+    /// (-1.14% with 80 increments, -0.10% with 320), and cut its increments 81 times. Implicit: +1.09 /
+    /// +0.95 / +0.89% with 20 / 40 / 80 increments, no cut, 13x faster. Following the last
+    /// iterate's `J^p` without its tangent made Newton stall near the peak.
     jp: Vec<f64>,
+    /// The `J^p` of the last evaluation's fixed point (empty before the first): the next
+    /// evaluation starts from it (Newton's iterates are close; from [`Frame::jp`] the fixed point
+    /// took 10 to 13 passes on footing_dp).
+    jp_guess: std::sync::Mutex<Vec<f64>>,
     /// The smallest force scale of the convergence test \[N/m\]: 1e-8 of the stiffest p-wave
     /// modulus times the model's size, so that an unloaded state (a held zero settlement) is in
     /// equilibrium at round-off instead of chasing a relative residual of nothing.
@@ -768,6 +829,7 @@ impl Model {
             du_presc,
             f_ext,
             jp: (0..np).map(|q| self.jp_of(q)).collect(),
+            jp_guess: std::sync::Mutex::new(Vec::new()),
             force_floor: 1e-8
                 * self.materials.iter().map(|m| m.p_wave_modulus(1.0)).fold(0.0, f64::max)
                 * crate::scene::bbox_size(&self.nodes.x0),
@@ -1036,56 +1098,111 @@ impl Model {
         let jt: Vec<(f64, f64)> = (0..np).map(|p| self.trial_j(p, &kin[p].0, kin[p].1)).collect();
         let mut jstar = vec![1.0; np];
         let mut cpt = vec![0.0; np];
-        if fbar_on {
+        // J* of every point of a patch from the plastic volume ratios `jp` (fbar::point_jacobians).
+        let patch_jstar = |jp: &[f64], jstar: &mut [f64], cpt: &mut [f64]| {
             for pp in &frame.topo.patch_points {
                 let (mut v, mut w) = (0.0, 0.0);
                 for &q in pp {
                     let q = q as usize;
                     v += pts.vol0[q] * jt[q].0;
-                    w += pts.vol0[q] * frame.jp[q];
+                    w += pts.vol0[q] * jp[q];
                 }
                 for &q in pp {
                     let q = q as usize;
-                    cpt[q] = frame.jp[q] / w;
+                    cpt[q] = jp[q] / w;
                     jstar[q] = v * cpt[q];
                 }
             }
+        };
+        let mut jp = if fbar_on {
+            let g = frame.jp_guess.lock().map(|g| g.clone()).unwrap_or_default();
+            if g.len() == np {
+                g
+            } else {
+                frame.jp.clone()
+            }
+        } else {
+            Vec::new()
+        };
+        if fbar_on {
+            patch_jstar(&jp, &mut jstar, &mut cpt);
         }
         let fail_at = |p: usize, e: MaterialError| Failure {
             iterations: 0,
             residual: f64::NAN,
             reason: format!("material point {p} at ({:.4e}, {:.4e}) m: {e}", pts.x[p].x, pts.x[p].y),
         };
-        let evals: Vec<Result<PointEval, Failure>> = (0..np)
-            .into_par_iter()
-            .with_min_len(128)
-            .map(|p| {
-                let (l, dx) = kin[p];
-                let d33 = jt[p].1;
-                let (out, sigma, hist, f, j, dfit) =
-                    self.respond(p, &l, d33, jstar[p], dt).map_err(|e| fail_at(p, e))?;
-                let mut e = PointEval { out, sigma, hist, f, j, x: pts.x[p] + dx, dfit, d33, tan: [[0.0; 6]; 5] };
-                if tangent {
-                    for q in 0..6 {
-                        if (q == 4 && !axi) || (q == 5 && !fbar_on) {
-                            continue;
-                        }
-                        let (mut l2, mut d2, mut j2) = (l, d33, jstar[p]);
-                        match q {
-                            0..=3 => l2[(q / 2, q % 2)] += FD_STEP,
-                            4 => d2 += FD_STEP,
-                            _ => j2 += FD_STEP,
-                        }
-                        let (o2, ..) = self.respond(p, &l2, d2, j2, dt).map_err(|e| fail_at(p, e))?;
-                        for o in 0..5 {
-                            e.tan[o][q] = (o2[o] - out[o]) / FD_STEP;
+        let eval_all = |jstar: &[f64], tangent: bool| -> Result<Vec<PointEval>, Failure> {
+            let evals: Vec<Result<PointEval, Failure>> = (0..np)
+                .into_par_iter()
+                .with_min_len(128)
+                .map(|p| {
+                    let (l, dx) = kin[p];
+                    let d33 = jt[p].1;
+                    let (out, sigma, hist, f, j, dfit) =
+                        self.respond(p, &l, d33, jstar[p], dt).map_err(|e| fail_at(p, e))?;
+                    let jp0 = hist.fp.determinant();
+                    let mut e = PointEval {
+                        out,
+                        sigma,
+                        hist,
+                        f,
+                        j,
+                        x: pts.x[p] + dx,
+                        dfit,
+                        d33,
+                        tan: [[0.0; 6]; 5],
+                        tjp: [0.0; 6],
+                    };
+                    if tangent {
+                        for q in 0..6 {
+                            if (q == 4 && !axi) || (q == 5 && !fbar_on) {
+                                continue;
+                            }
+                            let (mut l2, mut d2, mut j2) = (l, d33, jstar[p]);
+                            match q {
+                                0..=3 => l2[(q / 2, q % 2)] += FD_STEP,
+                                4 => d2 += FD_STEP,
+                                _ => j2 += FD_STEP,
+                            }
+                            let (o2, _, h2, ..) = self.respond(p, &l2, d2, j2, dt).map_err(|e| fail_at(p, e))?;
+                            for o in 0..5 {
+                                e.tan[o][q] = (o2[o] - out[o]) / FD_STEP;
+                            }
+                            e.tjp[q] = (h2.fp.determinant() - jp0) / FD_STEP;
                         }
                     }
+                    Ok(e)
+                })
+                .collect();
+            evals.into_iter().collect()
+        };
+        let mut evals = eval_all(&jstar, tangent)?;
+        let mut implicit = false;
+        if fbar_on {
+            // The J^p of the trial (Frame::jp): J* from J^p, the points' responses, their J^p,
+            // until it holds (a contraction: the change falls 5 to 7x per pass on footing_dp). A
+            // plastically incompressible or elastic state ends at the first check, as before.
+            let mut stale = false;
+            for _ in 0..JP_PASSES {
+                let jp_new: Vec<f64> = evals.iter().map(|e| e.hist.fp.determinant()).collect();
+                let change = jp_new.iter().zip(&jp).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+                if change <= JP_TOLERANCE {
+                    break;
                 }
-                Ok(e)
-            })
-            .collect();
-        let evals: Vec<PointEval> = evals.into_iter().collect::<Result<_, _>>()?;
+                jp = jp_new;
+                patch_jstar(&jp, &mut jstar, &mut cpt);
+                evals = eval_all(&jstar, false)?;
+                stale = tangent;
+            }
+            if stale {
+                evals = eval_all(&jstar, true)?;
+            }
+            implicit = jp.iter().zip(&frame.jp).any(|(a, b)| (a - b).abs() > JP_TOLERANCE);
+            if let Ok(mut g) = frame.jp_guess.lock() {
+                g.clone_from(&jp);
+            }
+        }
         // Internal forces.
         let mut r = vec![Vec2::zeros(); nn];
         for (p, e) in evals.iter().enumerate() {
@@ -1099,7 +1216,7 @@ impl Model {
         }
         let mut k = tangent.then(|| vec![[0.0; 4]; frame.topo.pattern.rows.len()]);
         if let Some(k) = k.as_mut() {
-            self.assemble_points(frame, &evals, &cpt, k);
+            self.assemble_points(frame, &evals, &cpt, &jstar, implicit, k);
         }
         if self.settings.stabilization > 0.0 {
             self.stabilization_qs(frame, du, &evals, &mut r, k.as_deref_mut());
@@ -1127,7 +1244,15 @@ impl Model {
     }
 
     /// The points' tangent blocks: the direct term and the F-bar patch term.
-    fn assemble_points(&self, frame: &Frame, evals: &[PointEval], cpt: &[f64], k: &mut [[f64; 4]]) {
+    fn assemble_points(
+        &self,
+        frame: &Frame,
+        evals: &[PointEval],
+        cpt: &[f64],
+        jstar: &[f64],
+        implicit: bool,
+        k: &mut [[f64; 4]],
+    ) {
         let pts = &self.points;
         let axi = self.settings.axisymmetric;
         let mut d_o = Vec::new();
@@ -1169,26 +1294,48 @@ impl Model {
         // product over its support (m^2 blocks, not m times the sum of the points' supports).
         let topo = &frame.topo;
         let (mut dvol, mut w) = (Vec::new(), Vec::new());
+        let (mut rows, mut cols) = (Vec::new(), Vec::new());
         for (ip, (pp, nodes)) in topo.patch_points.iter().zip(&topo.patch_nodes).enumerate() {
             let m = nodes.len();
+            let np = pp.len();
             dvol.clear();
             dvol.resize(m, [0.0; 2]);
             w.clear();
             w.resize(m, [0.0; 2]);
-            for &q in pp {
+            // Where J^p follows the trial (dilatant flow), J*_i = v J^p_i / W with
+            // J^p_i = g_i(l_i, J*_i) and W = sum V0_q J^p_q: linearised, the patch's
+            // dJ*_i = gamma_i dv + sum_q Gamma_iq a_q, with a_q = dg_q/d(l_q, F33_q) du (see
+            // `implicit_jstar`). Otherwise gamma_i = c_i and Gamma = 0.
+            let sens = if implicit { implicit_jstar(pp, evals, &self.points.vol0, cpt, jstar) } else { None };
+            if sens.is_some() {
+                rows.clear();
+                rows.resize(np * m, [0.0; 2]);
+                cols.clear();
+                cols.resize(np * m, [0.0; 2]);
+            }
+            for (kq, &q) in pp.iter().enumerate() {
                 let q = q as usize;
                 let e = &evals[q];
                 let s = &pts.shape[q];
                 let c = pts.vol0[q] * e.j;
                 let ir = if axi { 1.0 / (pts.x[q].x * e.d33) } else { 0.0 };
+                let irn = if axi { 1.0 / pts.x[q].x } else { 0.0 };
                 let t = &e.tan;
+                let coef = sens.as_ref().map_or(cpt[q], |(g, _)| g[kq]);
                 for ((&i, gb), &nb) in topo.patch_pos[q].iter().zip(&s.grad).zip(&s.n) {
                     let i = i as usize;
                     let dj = e.dfit * gb;
                     dvol[i][0] += c * (dj.x + nb * ir);
                     dvol[i][1] += c * dj.y;
-                    w[i][0] += (gb.x * t[0][5] + gb.y * t[1][5] + nb * t[4][5]) * cpt[q];
-                    w[i][1] += (gb.x * t[2][5] + gb.y * t[3][5]) * cpt[q];
+                    let r = [gb.x * t[0][5] + gb.y * t[1][5] + nb * t[4][5], gb.x * t[2][5] + gb.y * t[3][5]];
+                    w[i][0] += r[0] * coef;
+                    w[i][1] += r[1] * coef;
+                    if sens.is_some() {
+                        let tj = &e.tjp;
+                        rows[kq * m + i] = r;
+                        cols[kq * m + i] =
+                            [tj[0] * gb.x + tj[1] * gb.y + tj[4] * nb * irn, tj[2] * gb.x + tj[3] * gb.y];
+                    }
                 }
             }
             let idx = &topo.patch_idx[ip];
@@ -1199,6 +1346,30 @@ impl Model {
                     kk[1] += wa[0] * d[1];
                     kk[2] += wa[1] * d[0];
                     kk[3] += wa[1] * d[1];
+                }
+            }
+            if let Some((_, big)) = &sens {
+                // sum_q Z_q (x) A_q with Z_q = sum_i Gamma_iq R_i.
+                for kq in 0..np {
+                    for ia in 0..m {
+                        let mut z = [0.0; 2];
+                        for ki in 0..np {
+                            let r = rows[ki * m + ia];
+                            z[0] += big[ki * np + kq] * r[0];
+                            z[1] += big[ki * np + kq] * r[1];
+                        }
+                        if z == [0.0; 2] {
+                            continue;
+                        }
+                        for ib in 0..m {
+                            let a = cols[kq * m + ib];
+                            let kk = &mut k[idx[ia * m + ib] as usize];
+                            kk[0] += z[0] * a[0];
+                            kk[1] += z[0] * a[1];
+                            kk[2] += z[1] * a[0];
+                            kk[3] += z[1] * a[1];
+                        }
+                    }
                 }
             }
         }
@@ -1572,14 +1743,14 @@ mod tests {
     /// derivative there (3.5e-2 at 10 divisions); that is the kink, not the tangent.
     #[test]
     fn the_tangent_is_the_derivative_of_the_residual_on_the_plastic_plateau() {
-        for div in ["6", "10"] {
-            let mut m = model("footing_vm", &[("mesh.divisions", div), ("solver.mode", "\"quasi_static\"")]);
+        for (scene, div) in [("footing_vm", "6"), ("footing_vm", "10"), ("footing_dp", "8"), ("footing_dp", "12")] {
+            let mut m = model(scene, &[("mesh.divisions", div), ("solver.mode", "\"quasi_static\"")]);
             for i in 1..=10 {
                 m.advance_quasi_static(0.2 * i as f64, |_, _| {}).expect("advance");
             }
             assert!(m.points.hist.iter().any(|h| h.eps_p > 1e-3), "the mechanism has yielded");
             let e = tangent_error(&m, 2.2, 1e-4);
-            eprintln!("footing_vm at u = 10 mm, {div} divisions: relative tangent error {e:.3e}");
+            eprintln!("{scene} at u = 10 mm, {div} divisions: relative tangent error {e:.3e}");
             assert!(e < 1e-4, "{div} divisions: relative tangent error {e:.3e}");
         }
     }

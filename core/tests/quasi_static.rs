@@ -60,6 +60,35 @@ fn footing_vm_agrees_with_the_dynamic_run() {
     assert_eq!(sim.history.len(), 21);
 }
 
+/// Associated Drucker-Prager (psi = phi = 20 deg) with F-bar: the plastic dilation enters the
+/// patch Jacobians, which take the `J^p` of the trial (implicit, with its tangent). Measured at 16
+/// divisions: quasi-static peak +1.09%, 10 mm -0.55% against the dynamic +0.83%, -0.42%, in 20
+/// increments without a cut. With `J^p` held at the start of each increment it read -1.06% and
+/// -1.70%, and cut 81 times.
+#[test]
+fn footing_dp_agrees_with_the_dynamic_run() {
+    let sets = [("mesh.divisions", "16")];
+    let read = |sets: &[(&str, &str)]| {
+        let mut sim = Simulation::new(scene("footing_dp", sets)).expect("builds");
+        let s = sim.run(|_| {}).unwrap_or_else(|e| panic!("footing_dp {sets:?}: {e}"));
+        let v = |k: &str| s.results.iter().find(|r| r.name == k).expect("result").value;
+        (v("footing_pressure_peak"), v("footing_pressure_at_10mm"), sim.model.step)
+    };
+    let (peak_d, at10_d, _) = read(&sets);
+    let (peak_q, at10_q, steps) = read(&[sets[0], ("solver.mode", "\"quasi_static\""), ("solver.increments", "20")]);
+    let c_nc = 148350.0;
+    eprintln!(
+        "footing_dp 16: peak {:+.3}% / {:+.3}%, 10 mm {:+.3}% / {:+.3}% (dynamic / quasi-static), {steps} increments",
+        100.0 * (peak_d / c_nc - 1.0),
+        100.0 * (peak_q / c_nc - 1.0),
+        100.0 * (at10_d / c_nc - 1.0),
+        100.0 * (at10_q / c_nc - 1.0)
+    );
+    assert!(((peak_q - peak_d) / c_nc).abs() < 3e-3, "peak: quasi-static {peak_q} against dynamic {peak_d}");
+    assert!(((at10_q - at10_d) / c_nc).abs() < 3e-3, "10 mm: quasi-static {at10_q} against dynamic {at10_d}");
+    assert_eq!(steps, 20, "no increment cut");
+}
+
 fn qs_cosim(sets: &[(&str, &str)]) -> CoSim {
     let mut all = vec![("mesh.divisions", "10"), ("solver.mode", "\"quasi_static\"")];
     all.extend_from_slice(sets);
