@@ -222,6 +222,17 @@ const CASES: &[Case] = &[
         paper: None,
         body_per_division: None,
     },
+    // Associated Drucker-Prager with F-bar: the dilatancy enters the patch Jacobians implicitly
+    // (otm_core::quasi_static, Frame::jp).
+    Case {
+        label: "footing_dp_quasi_static",
+        scene: "footing_dp",
+        sets: &[("solver.mode", "\"quasi_static\""), ("solver.increments", "20")],
+        full: &[16, 32, 64],
+        quick: &[16],
+        paper: None,
+        body_per_division: None,
+    },
     // 80 divisions left out: the sparse LU of the LME tangent (a node couples with nodes 5.5 cell
     // sizes away) grows too fast, and the run is slower than the dynamic one there.
     Case {
