@@ -159,8 +159,7 @@ fn implicit_jstar(
 ) -> Option<(Vec<f64>, Vec<f64>)> {
     let n = pp.len();
     let q0 = pp[0] as usize;
-    // v / W = J*_i / J^p_i = J*_i / (c_i W): from any point, v/W = jstar / (cpt W) ... with
-    // cpt = J^p / W, v = J* / cpt; W = J^p / cpt.
+    // J*_i = v c_i for every point of the patch, so the patch volume is v = J*_i / c_i.
     let v = jstar[q0] / cpt[q0];
     let w: f64 = pp.iter().map(|&q| vol0[q as usize] * evals[q as usize].hist.fp.determinant()).sum();
     let vw = v / w;
