@@ -6,8 +6,9 @@
 set -euo pipefail
 cd "$(dirname "$0")"
 # The fmi crate (tests/tests/fmu_rust_master.rs) runs bindgen at build time, which needs libclang.
-# (Not `grep -q`: under pipefail its early exit SIGPIPEs ldconfig and reads as "missing".)
-if ! ldconfig -p 2>/dev/null | grep libclang >/dev/null; then
+# (Not `grep -q`: under pipefail its early exit SIGPIPEs ldconfig and reads as "missing". The
+# pattern is libclang itself: libclang-cpp, which other packages bring, does not serve bindgen.)
+if ! ldconfig -p 2>/dev/null | grep -E 'libclang(-[0-9.]+)?\.so' >/dev/null; then
   echo "== installing libclang-dev (bindgen of the fmi crate)"
   SUDO=""
   if [ "$(id -u)" -ne 0 ] && command -v sudo >/dev/null 2>&1; then SUDO=sudo; fi
@@ -40,6 +41,10 @@ rc2=$?
 set -e
 grep -E "^(test |     Running|test result)|^(fbar|Tri|Quad|cook|footing|rubber|[a-z_]+:) " target/test-output.txt || true
 if [ $rc -ne 0 ]; then
+  # The reason of each failing test first (the tail below may only show the last target's run).
+  echo "== panics"
+  grep -E -A12 "panicked at|^---- .* stdout ----" target/test-output.txt | head -200 || true
+  echo "== tail"
   tail -50 target/test-output.txt
   echo "TESTS FAILED (exit $rc; full output in target/test-output.txt)"
   exit $rc

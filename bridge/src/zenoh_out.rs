@@ -106,11 +106,42 @@ pub fn stop_runtimes() -> Result<usize, BridgeError> {
     // is open and RUNTIMES keeps new ones out, so no Zenoh code reads the pool meanwhile.
     unsafe { std::ptr::write(writable(pool).cast::<Cells>(), cells) };
     let n = runtimes.len();
+    let names: Vec<String> = initialised.iter().map(ZRuntime::to_string).collect();
     for rt in runtimes {
-        // Joins the worker and blocking threads (the workers run on the blocking pool).
-        rt.shutdown_timeout(Duration::from_secs(2));
+        // Joins the worker and blocking threads (the workers run on the blocking pool) as soon
+        // as their tasks have stopped; on a loaded machine that can take seconds. Past the bound
+        // tokio detaches what still runs, and the check below says so.
+        rt.shutdown_timeout(SHUTDOWN_BOUND);
+    }
+    let left = runtime_threads(&names);
+    if !left.is_empty() {
+        return Err(BridgeError::Zenoh(format!(
+            "{} Zenoh runtime thread(s) still running {} s after the shutdown began: {}",
+            left.len(),
+            SHUTDOWN_BOUND.as_secs(),
+            left.join(", ")
+        )));
     }
     Ok(n)
+}
+
+/// How long [`stop_runtimes`] waits for each runtime's threads to end.
+const SHUTDOWN_BOUND: Duration = Duration::from_secs(30);
+
+/// The threads of this process named as Zenoh names the threads of these runtimes
+/// (`<runtime>-<n>`, the runtime as it displays: `app-0`, `rx-3`), from /proc/self/task (empty
+/// where that is not readable).
+fn runtime_threads(runtimes: &[String]) -> Vec<String> {
+    let Ok(tasks) = std::fs::read_dir("/proc/self/task") else { return Vec::new() };
+    tasks
+        .filter_map(|t| std::fs::read_to_string(t.ok()?.path().join("comm")).ok())
+        .map(|c| c.trim().to_owned())
+        .filter(|c| {
+            c.rsplit_once('-').is_some_and(|(rt, id)| {
+                !id.is_empty() && id.chars().all(|d| d.is_ascii_digit()) && runtimes.iter().any(|r| r == rt)
+            })
+        })
+        .collect()
 }
 
 /// The address of the pool, for writing it back (see the SAFETY notes in [`stop_runtimes`]).
@@ -258,5 +289,40 @@ impl Sink for ZenohSink {
             s.close()?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stopping_the_runtimes_joins_every_thread_they_named() {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        let o = ZenohOptions {
+            key: "stop".into(),
+            listen: vec![format!("tcp/127.0.0.1:{port}")],
+            connect: vec![],
+            multicast: false,
+            wait_s: 0.0,
+            mode: "peer".into(),
+        };
+        let all: Vec<String> = ["app", "acc", "tx", "rx", "net"].map(String::from).into();
+        let s = open_session(&o).unwrap();
+        let running = runtime_threads(&all);
+        assert!(!running.is_empty(), "an open session runs named runtime threads");
+        // Refused while a session is open.
+        assert_eq!(stop_runtimes().unwrap(), 0);
+        assert!(!runtime_threads(&all).is_empty());
+        s.close().unwrap();
+        let n = stop_runtimes().unwrap();
+        assert!(n > 0, "the session's runtimes are stopped");
+        assert_eq!(runtime_threads(&all), Vec::<String>::new());
+        // A later session starts fresh runtimes, and they stop again.
+        let s = open_session(&o).unwrap();
+        assert!(!runtime_threads(&all).is_empty());
+        s.close().unwrap();
+        assert!(stop_runtimes().unwrap() > 0);
+        assert!(runtime_threads(&all).is_empty());
     }
 }

@@ -6,7 +6,8 @@
     python fmu_bridge.py cycles FMU SCENE OUT CYCLES
         CYCLES instantiate / initialise / step / terminate / free cycles in this process, each with
         Zenoh, MCAP and Rerun on; prints JSON {"before": threads, "after": [threads after each free],
-        "mapped": [library still mapped after each free], "names": thread names left after the last}
+        "mapped": [library still mapped after each free], "names": thread names left after the last,
+        "left": [{"cycle", "names", "threads_2s_later"} for each cycle whose free left a thread]}
     python fmu_bridge.py lean FMU
         the lean FMU asked for an MCAP file: prints JSON {"status": ..., "errors": [...]}
 
@@ -16,6 +17,7 @@ Threads are counted in /proc/self/task.
 import json
 import os
 import sys
+import time
 from pathlib import Path
 
 from fmpy import extract, read_model_description
@@ -98,7 +100,7 @@ def cycles(fmu, scene, out, count):
     unzip = extract(fmu)
     Path(out).mkdir(parents=True, exist_ok=True)
     before = threads()
-    after, still_mapped, during = [], [], []
+    after, still_mapped, during, left = [], [], [], []
     for i in range(count):
         inst = Instance(md, unzip, f"cycle{i}")
         params = {
@@ -117,9 +119,13 @@ def cycles(fmu, scene, out, count):
         inst.fmu.freeInstance()
         assert not inst.errors(), inst.errors()
         after.append(threads())
+        if after[-1] != before:
+            # What is left, and whether it is only late to end.
+            time.sleep(2.0)
+            left.append({"cycle": i, "names": thread_names(), "threads_2s_later": threads()})
         still_mapped.append(mapped("otm_footing"))
     print(json.dumps({"before": before, "during": during, "after": after, "mapped": still_mapped,
-                      "names": thread_names()}))
+                      "names": thread_names(), "left": left}))
 
 
 def lean(fmu):
