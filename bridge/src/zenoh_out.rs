@@ -308,9 +308,17 @@ mod tests {
             mode: "peer".into(),
         };
         let all: Vec<String> = ["app", "acc", "tx", "rx", "net"].map(String::from).into();
+        // A new thread names itself once it first runs, which on a loaded machine can be a while
+        // after the session is open.
+        let named = || {
+            let t = Instant::now();
+            while runtime_threads(&all).is_empty() && t.elapsed() < Duration::from_secs(20) {
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            !runtime_threads(&all).is_empty()
+        };
         let s = open_session(&o).unwrap();
-        let running = runtime_threads(&all);
-        assert!(!running.is_empty(), "an open session runs named runtime threads");
+        assert!(named(), "an open session runs named runtime threads");
         // Refused while a session is open.
         assert_eq!(stop_runtimes().unwrap(), 0);
         assert!(!runtime_threads(&all).is_empty());
@@ -320,7 +328,7 @@ mod tests {
         assert_eq!(runtime_threads(&all), Vec::<String>::new());
         // A later session starts fresh runtimes, and they stop again.
         let s = open_session(&o).unwrap();
-        assert!(!runtime_threads(&all).is_empty());
+        assert!(named());
         s.close().unwrap();
         assert!(stop_runtimes().unwrap() > 0);
         assert!(runtime_threads(&all).is_empty());

@@ -24,10 +24,16 @@ fn scene(name: &str, sets: &[(&str, &str)]) -> Scene {
     Scene::from_toml_with(&text, &sets).expect("scene parses")
 }
 
-fn result(name: &str, sets: &[(&str, &str)], key: &str) -> (f64, Simulation) {
+/// The scene's results `keys` at the end of its run, and the finished simulation.
+fn results<const N: usize>(name: &str, sets: &[(&str, &str)], keys: [&str; N]) -> ([f64; N], Simulation) {
     let mut sim = Simulation::new(scene(name, sets)).expect("builds");
     let s = sim.run(|_| {}).unwrap_or_else(|e| panic!("{name} {sets:?}: {e}"));
-    let v = s.results.iter().find(|r| r.name == key).expect("result").value;
+    let v = keys.map(|k| s.results.iter().find(|r| r.name == k).unwrap_or_else(|| panic!("result {k}")).value);
+    (v, sim)
+}
+
+fn result(name: &str, sets: &[(&str, &str)], key: &str) -> (f64, Simulation) {
+    let ([v], sim) = results(name, sets, [key]);
     (v, sim)
 }
 
@@ -68,14 +74,11 @@ fn footing_vm_agrees_with_the_dynamic_run() {
 #[test]
 fn footing_dp_agrees_with_the_dynamic_run() {
     let sets = [("mesh.divisions", "16")];
-    let read = |sets: &[(&str, &str)]| {
-        let mut sim = Simulation::new(scene("footing_dp", sets)).expect("builds");
-        let s = sim.run(|_| {}).unwrap_or_else(|e| panic!("footing_dp {sets:?}: {e}"));
-        let v = |k: &str| s.results.iter().find(|r| r.name == k).expect("result").value;
-        (v("footing_pressure_peak"), v("footing_pressure_at_10mm"), sim.model.step)
-    };
-    let (peak_d, at10_d, _) = read(&sets);
-    let (peak_q, at10_q, steps) = read(&[sets[0], ("solver.mode", "\"quasi_static\""), ("solver.increments", "20")]);
+    let keys = ["footing_pressure_peak", "footing_pressure_at_10mm"];
+    let ([peak_d, at10_d], _) = results("footing_dp", &sets, keys);
+    let qs = [sets[0], ("solver.mode", "\"quasi_static\""), ("solver.increments", "20")];
+    let ([peak_q, at10_q], sim) = results("footing_dp", &qs, keys);
+    let steps = sim.model.step;
     let c_nc = 148350.0;
     eprintln!(
         "footing_dp 16: peak {:+.3}% / {:+.3}%, 10 mm {:+.3}% / {:+.3}% (dynamic / quasi-static), {steps} increments",
