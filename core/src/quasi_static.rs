@@ -1242,7 +1242,11 @@ impl Model {
         self.points.hist.get(q).map_or(1.0, |h| h.fp.determinant())
     }
 
-    /// The points' tangent blocks: the direct term and the F-bar patch term.
+    /// The points' tangent blocks: the direct term and the F-bar patch term. The pattern is
+    /// column-major, so the slots of a range of columns (nodes) are one slice of `k`: the ranges
+    /// are assembled in parallel, each over all points and patches, writing only its own
+    /// columns. Every slot gets its terms in the same order as a serial pass would (points,
+    /// then patches, in order), so `k` is the same to the bit on any number of threads.
     fn assemble_points(
         &self,
         frame: &Frame,
@@ -1252,6 +1256,36 @@ impl Model {
         implicit: bool,
         k: &mut [[f64; 4]],
     ) {
+        let start = &frame.topo.pattern.start;
+        let nn = start.len() - 1;
+        let ranges = (2 * rayon::current_num_threads()).clamp(1, nn.max(1));
+        let mut parts = Vec::with_capacity(ranges);
+        let mut rest = k;
+        for c in 0..ranges {
+            let (b0, b1) = (c * nn / ranges, (c + 1) * nn / ranges);
+            let (mine, more) = rest.split_at_mut(start[b1] - start[b0]);
+            parts.push((b0..b1, start[b0], mine));
+            rest = more;
+        }
+        parts
+            .into_par_iter()
+            .for_each(|(cols, base, ks)| self.assemble_columns(frame, evals, cpt, jstar, implicit, cols, base, ks));
+    }
+
+    /// The points' tangent blocks of the columns (nodes) `cols`, whose slots are `k`, starting at
+    /// slot `base` (see [`Model::assemble_points`]).
+    #[allow(clippy::too_many_arguments)]
+    fn assemble_columns(
+        &self,
+        frame: &Frame,
+        evals: &[PointEval],
+        cpt: &[f64],
+        jstar: &[f64],
+        implicit: bool,
+        cols_in: std::ops::Range<usize>,
+        base: usize,
+        k: &mut [[f64; 4]],
+    ) {
         let pts = &self.points;
         let axi = self.settings.axisymmetric;
         let mut d_o = Vec::new();
@@ -1259,24 +1293,32 @@ impl Model {
             let s = &pts.shape[p];
             let t = &e.tan;
             let ir = if axi { 1.0 / pts.x[p].x } else { 0.0 };
-            // d out_o / d u_(b, m) for every support node b.
+            if !s.ids.iter().any(|&b| cols_in.contains(&(b as usize))) {
+                continue;
+            }
+            // d out_o / d u_(b, m) for every support node b of these columns.
             d_o.clear();
-            for (gb, &nb) in s.grad.iter().zip(&s.n) {
+            for ((gb, &nb), &b) in s.grad.iter().zip(&s.n).zip(&s.ids) {
                 let mut v = [[0.0; 2]; 5];
-                for (o, vo) in v.iter_mut().enumerate() {
-                    for (m, vom) in vo.iter_mut().enumerate() {
-                        *vom = t[o][2 * m] * gb.x + t[o][2 * m + 1] * gb.y;
+                if cols_in.contains(&(b as usize)) {
+                    for (o, vo) in v.iter_mut().enumerate() {
+                        for (m, vom) in vo.iter_mut().enumerate() {
+                            *vom = t[o][2 * m] * gb.x + t[o][2 * m + 1] * gb.y;
+                        }
+                        vo[0] += t[o][4] * nb * ir;
                     }
-                    vo[0] += t[o][4] * nb * ir;
                 }
                 d_o.push(v);
             }
             let ns = s.ids.len();
             let idx = &frame.topo.direct[p];
             for ib in 0..ns {
+                if !cols_in.contains(&(s.ids[ib] as usize)) {
+                    continue;
+                }
                 let v = &d_o[ib];
                 for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
-                    let kk = &mut k[idx[ib * ns + ia] as usize];
+                    let kk = &mut k[idx[ib * ns + ia] as usize - base];
                     for m in 0..2 {
                         kk[m] += ga.x * v[0][m] + ga.y * v[1][m] + na * v[4][m];
                         kk[2 + m] += ga.x * v[2][m] + ga.y * v[3][m];
@@ -1295,6 +1337,11 @@ impl Model {
         let (mut dvol, mut w) = (Vec::new(), Vec::new());
         let (mut rows, mut cols) = (Vec::new(), Vec::new());
         for (ip, (pp, nodes)) in topo.patch_points.iter().zip(&topo.patch_nodes).enumerate() {
+            // The patch's support is sorted: skip a patch with no column here.
+            let first = nodes.partition_point(|&b| (b as usize) < cols_in.start);
+            if nodes.get(first).is_none_or(|&b| b as usize >= cols_in.end) {
+                continue;
+            }
             let m = nodes.len();
             let np = pp.len();
             dvol.clear();
@@ -1340,7 +1387,10 @@ impl Model {
             let idx = &topo.patch_idx[ip];
             for (ia, wa) in w.iter().enumerate() {
                 for (ib, d) in dvol.iter().enumerate() {
-                    let kk = &mut k[idx[ia * m + ib] as usize];
+                    if !cols_in.contains(&(nodes[ib] as usize)) {
+                        continue;
+                    }
+                    let kk = &mut k[idx[ia * m + ib] as usize - base];
                     kk[0] += wa[0] * d[0];
                     kk[1] += wa[0] * d[1];
                     kk[2] += wa[1] * d[0];
@@ -1361,8 +1411,11 @@ impl Model {
                             continue;
                         }
                         for ib in 0..m {
+                            if !cols_in.contains(&(nodes[ib] as usize)) {
+                                continue;
+                            }
                             let a = cols[kq * m + ib];
-                            let kk = &mut k[idx[ia * m + ib] as usize];
+                            let kk = &mut k[idx[ia * m + ib] as usize - base];
                             kk[0] += z[0] * a[0];
                             kk[1] += z[0] * a[1];
                             kk[2] += z[1] * a[0];

@@ -47,3 +47,33 @@ fn the_step_has_the_same_bits_on_one_to_four_threads() {
         }
     }
 }
+
+/// The quasi-static run: the tangent's assembly is split by columns between threads
+/// (`Model::assemble_points`), the points' responses by points. Every node's position and every
+/// point's stress at the end, as bits, on `threads` threads.
+fn quasi_static_bits(name: &str, divisions: &str, threads: usize) -> Vec<u64> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| {
+        let sets = [("mesh.divisions", divisions), ("solver.mode", "\"quasi_static\""), ("solver.increments", "10")];
+        let mut sim = otm_core::run::Simulation::new(scene(name, &sets)).unwrap();
+        sim.run(|_| {}).unwrap();
+        let m = &sim.model;
+        let mut bits: Vec<f64> = m.nodes.x.iter().flat_map(|x| [x.x, x.y]).collect();
+        for s in &m.points.stress {
+            bits.extend(s.iter().copied());
+        }
+        bits.into_iter().map(f64::to_bits).collect()
+    })
+}
+
+#[test]
+fn the_quasi_static_run_has_the_same_bits_on_one_to_four_threads() {
+    // footing_vm (J2, F-bar pairs) and footing_dp (associated Drucker-Prager: the implicit J^p
+    // terms of the patch tangent).
+    for (name, divisions) in [("footing_vm", "12"), ("footing_dp", "12")] {
+        let one = quasi_static_bits(name, divisions, 1);
+        for threads in 2..=4 {
+            assert!(quasi_static_bits(name, divisions, threads) == one, "{name}: {threads} threads differ from one");
+        }
+    }
+}
