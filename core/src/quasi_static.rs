@@ -1272,7 +1272,7 @@ impl Model {
             .for_each(|(cols, base, ks)| self.assemble_columns(frame, evals, cpt, jstar, implicit, cols, base, ks));
     }
 
-    /// The points' tangent blocks of the columns (nodes) `cols`, whose slots are `k`, starting at
+    /// The points' tangent blocks of the columns (nodes) `cols_in`, whose slots are `k`, starting at
     /// slot `base` (see [`Model::assemble_points`]).
     #[allow(clippy::too_many_arguments)]
     fn assemble_columns(
