@@ -1288,35 +1288,24 @@ impl Model {
     ) {
         let pts = &self.points;
         let axi = self.settings.axisymmetric;
-        let mut d_o = Vec::new();
         for (p, e) in evals.iter().enumerate() {
             let s = &pts.shape[p];
             let t = &e.tan;
             let ir = if axi { 1.0 / pts.x[p].x } else { 0.0 };
-            if !s.ids.iter().any(|&b| cols_in.contains(&(b as usize))) {
-                continue;
-            }
-            // d out_o / d u_(b, m) for every support node b of these columns.
-            d_o.clear();
-            for ((gb, &nb), &b) in s.grad.iter().zip(&s.n).zip(&s.ids) {
-                let mut v = [[0.0; 2]; 5];
-                if cols_in.contains(&(b as usize)) {
-                    for (o, vo) in v.iter_mut().enumerate() {
-                        for (m, vom) in vo.iter_mut().enumerate() {
-                            *vom = t[o][2 * m] * gb.x + t[o][2 * m + 1] * gb.y;
-                        }
-                        vo[0] += t[o][4] * nb * ir;
-                    }
-                }
-                d_o.push(v);
-            }
             let ns = s.ids.len();
             let idx = &frame.topo.direct[p];
-            for ib in 0..ns {
-                if !cols_in.contains(&(s.ids[ib] as usize)) {
+            for (ib, ((gb, &nb), &b)) in s.grad.iter().zip(&s.n).zip(&s.ids).enumerate() {
+                if !cols_in.contains(&(b as usize)) {
                     continue;
                 }
-                let v = &d_o[ib];
+                // d out_o / d u_(b, m) of the support node b.
+                let mut v = [[0.0; 2]; 5];
+                for (o, vo) in v.iter_mut().enumerate() {
+                    for (m, vom) in vo.iter_mut().enumerate() {
+                        *vom = t[o][2 * m] * gb.x + t[o][2 * m + 1] * gb.y;
+                    }
+                    vo[0] += t[o][4] * nb * ir;
+                }
                 for (ia, (ga, &na)) in s.grad.iter().zip(&s.n).enumerate() {
                     let kk = &mut k[idx[ib * ns + ia] as usize - base];
                     for m in 0..2 {
