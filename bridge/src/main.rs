@@ -6,6 +6,7 @@
 //! otm replay RUN.mcap --zenoh RUN [--speed S]
 //! otm report [--quick] [--case NAME]...
 //! otm curve SCENE --result NAME --divisions 20,40 [--set KEY=VALUE]... [--at S,...] [--after S]
+//! otm envelope SCENE --pair vh|vm --at V,... --divisions 32,48 [--set KEY=VALUE]... [--displacement D]
 //! ```
 //! The outputs are those of the scene's `[output]` table plus those named on the command line.
 //! SCENE is a path to a TOML file or the name of a scene under `examples/scenes/`.
@@ -20,6 +21,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 mod curve;
+mod envelope;
 mod memory;
 mod report;
 
@@ -98,6 +100,32 @@ enum Command {
         #[arg(long)]
         scale: Option<f64>,
         /// Output folder (default: out/<scene name>/curve).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Points of a rigid footing's V-H or V-M failure envelope, normalised by the capacities under
+    /// V alone and H (M) alone on the same mesh, at several resolutions: write envelope.csv,
+    /// envelope.md (against Green's V-H solution) and envelope.png/svg into --out. The scene
+    /// needs a `[footing]` (see footing_vhm).
+    Envelope {
+        /// Scene file, or the name of a scene under examples/scenes/.
+        scene: String,
+        /// Which envelope: `vh` (V with H) or `vm` (V with M).
+        #[arg(long, value_enum, default_value = "vh")]
+        pair: envelope::Pair,
+        /// V / V_ult of every point, comma separated, each strictly between 0 and 1.
+        #[arg(long, value_delimiter = ',', required = true)]
+        at: Vec<f64>,
+        /// Resolutions (mesh.divisions), comma separated.
+        #[arg(long, value_delimiter = ',', required = true)]
+        divisions: Vec<usize>,
+        /// Override a scene key for every run, e.g. `--set solver.increments=20`.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// How far the pushed component goes in every run [m, or rad for the rotation].
+        #[arg(long, default_value_t = 0.01)]
+        displacement: f64,
+        /// Output folder (default: out/<scene name>/envelope_<pair>).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -644,6 +672,36 @@ fn main() -> Result<()> {
             };
             let curves = curve::run(&req, &out)?;
             println!("curve: {} resolutions written to {}", curves.len(), out.display());
+            Ok(())
+        }
+        Command::Envelope { scene, pair, at, divisions, set, displacement, out } => {
+            let path = resolve_scene(&scene)?;
+            let sets = parse_sets(&set)?;
+            let name = Scene::from_file_with(&path, &sets)?.name;
+            let tag = match pair {
+                envelope::Pair::Vh => "vh",
+                envelope::Pair::Vm => "vm",
+            };
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(&name).join(format!("envelope_{tag}")));
+            let req =
+                envelope::Request { scene: &path, pair, at: &at, divisions: &divisions, sets: &sets, displacement };
+            let all = envelope::run(&req, &out)?;
+            for r in &all {
+                for p in &r.points {
+                    let refs = p.reference.map_or(String::new(), |h| {
+                        format!("   reference {h:.5}   error {:+.2}%", 100.0 * (p.normalised - h) / h)
+                    });
+                    println!(
+                        "{:>4} divisions   v = {:<5} {}/{}_ult = {:.5}{refs}",
+                        r.divisions,
+                        p.v,
+                        pair.symbol(),
+                        pair.symbol(),
+                        p.normalised
+                    );
+                }
+            }
+            println!("envelope: {} resolutions written to {}", all.len(), out.display());
             Ok(())
         }
         Command::List => {

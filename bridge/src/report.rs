@@ -246,6 +246,41 @@ const CASES: &[Case] = &[
     },
 ];
 
+/// Points of a normalised failure envelope ([`crate::envelope`]): one row per point and
+/// resolution, its value `H / H_ult` (or `M / M_ult`) at `V / V_ult = v`, every capacity from the
+/// same mesh; the row's wall time is that of the point's three runs.
+struct EnvelopeCase {
+    label: &'static str,
+    scene: &'static str,
+    pair: crate::envelope::Pair,
+    at: &'static [f64],
+    sets: &'static [(&'static str, &'static str)],
+    /// How far the pushed component goes \[m or rad\].
+    displacement: f64,
+    full: &'static [usize],
+    quick: &'static [usize],
+}
+
+const ENVELOPE_CASES: &[EnvelopeCase] = &[
+    // Issue 19: the shape of the V-H envelope at V = 0.75 V_ult (Green 1954: h = 0.78576), on the
+    // mesh of the footing_vhm_vh rows (graded, factor 4), with V_ult and H_ult of the same mesh.
+    EnvelopeCase {
+        label: "footing_vhm_vh_normalised",
+        scene: "footing_vhm",
+        pair: crate::envelope::Pair::Vh,
+        at: &[0.75],
+        sets: &[("solver.increments", "20"), ("mesh.refine", "{ x = [-1.2, 1.2], y = [-0.8, 0.0], factor = 4 }")],
+        displacement: 0.01,
+        full: &[32, 48, 64, 96],
+        quick: &[],
+    },
+];
+
+/// Whether `label` names a case of either kind.
+fn is_case(label: &str) -> bool {
+    CASES.iter().any(|c| c.label == label) || ENVELOPE_CASES.iter().any(|c| c.label == label)
+}
+
 /// One row of the report.
 #[derive(Debug, Clone)]
 pub struct Row {
@@ -330,8 +365,8 @@ fn read_csv(path: &Path) -> Result<Vec<Row>> {
 /// and write the report into `out`.
 pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -> Result<PathBuf>) -> Result<Vec<Row>> {
     // A name that is no case would leave the report as it was while saying it refreshed it.
-    if let Some(bad) = only.iter().find(|o| !CASES.iter().any(|c| c.label == o.as_str())) {
-        let names: Vec<&str> = CASES.iter().map(|c| c.label).collect();
+    if let Some(bad) = only.iter().find(|o| !is_case(o)) {
+        let names: Vec<&str> = CASES.iter().map(|c| c.label).chain(ENVELOPE_CASES.iter().map(|c| c.label)).collect();
         anyhow::bail!("--case {bad}: no such case (repeat --case for several); the cases are {}", names.join(", "));
     }
     let mut rows = Vec::new();
@@ -388,7 +423,64 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             }
         }
     }
-    let order = |c: &str| CASES.iter().position(|k| k.label == c).unwrap_or(usize::MAX);
+    for case in ENVELOPE_CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.label)) {
+        let path = match scene_path(case.scene) {
+            Ok(p) => p,
+            Err(_) => {
+                eprintln!("report: scene {} not found, skipped", case.scene);
+                continue;
+            }
+        };
+        let sets: Vec<(String, String)> = case.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+        let req = crate::envelope::Request {
+            scene: &path,
+            pair: case.pair,
+            at: case.at,
+            divisions: &[],
+            sets: &sets,
+            displacement: case.displacement,
+        };
+        for &d in if quick { case.quick } else { case.full } {
+            crate::memory::reset_peak();
+            let before = crate::memory::resident();
+            let res = match crate::envelope::resolution(&req, d) {
+                Ok(r) => r,
+                Err(e) => {
+                    eprintln!("report: {} divisions {d} stopped: {e:#}", case.label);
+                    continue;
+                }
+            };
+            let peak = crate::memory::peak();
+            let peak_rss_mib = peak.map_or(f64::NAN, |b| b as f64 / (1024.0 * 1024.0));
+            let points = res.v_ult.material_points;
+            let bytes_per_point = crate::memory::per_point(before, peak, points).unwrap_or(f64::NAN);
+            for p in &res.points {
+                let (Some(reference), None) = (p.reference, &p.run.stopped) else { continue };
+                rows.push(Row {
+                    case: case.label.into(),
+                    result: format!("{}_over_ult_at_v{}", case.pair.symbol(), p.v),
+                    divisions: d,
+                    nodes: res.v_ult.nodes,
+                    material_points: points,
+                    steps: res.v_ult.steps + res.x_ult.steps + p.run.steps,
+                    wall_time_s: res.point_cost_s(p),
+                    value: p.normalised,
+                    unit: "-".into(),
+                    reference,
+                    relative_error: (p.normalised - reference) / reference,
+                    peak_rss_mib,
+                    bytes_per_point,
+                });
+            }
+        }
+    }
+    let order = |c: &str| {
+        CASES
+            .iter()
+            .position(|k| k.label == c)
+            .or_else(|| ENVELOPE_CASES.iter().position(|k| k.label == c).map(|i| CASES.len() + i))
+            .unwrap_or(usize::MAX)
+    };
     rows.sort_by_key(|r| (order(&r.case), r.divisions));
     std::fs::create_dir_all(out)?;
     write_csv(&rows, &out.join("accuracy.csv"))?;
@@ -539,7 +631,11 @@ const QUASI_STATIC_SCENES: &[&str] = &["footing_vhm"];
 fn panel_of(case: &str) -> (&str, bool) {
     match case.find("_quasi_static") {
         Some(i) => (&case[..i], true),
-        None => (case, CASES.iter().any(|c| c.label == case && QUASI_STATIC_SCENES.contains(&c.scene))),
+        None => (
+            case,
+            CASES.iter().any(|c| c.label == case && QUASI_STATIC_SCENES.contains(&c.scene))
+                || ENVELOPE_CASES.iter().any(|c| c.label == case && QUASI_STATIC_SCENES.contains(&c.scene)),
+        ),
     }
 }
 
@@ -721,6 +817,15 @@ mod tests {
             let scene = Scene::from_file_with(Path::new(&path), &sets).unwrap_or_else(|e| panic!("{}: {e}", c.label));
             let qs = scene.solver.mode == otm_core::quasi_static::Mode::QuasiStatic;
             assert_eq!(panel_of(c.label).1, qs, "{}: drawn as {} but runs in the other mode", c.label, qs);
+        }
+        for c in ENVELOPE_CASES {
+            let path = format!("{}/../examples/scenes/{}.toml", env!("CARGO_MANIFEST_DIR"), c.scene);
+            let sets: Vec<(String, String)> = c.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
+            let scene = Scene::from_file_with(Path::new(&path), &sets).unwrap_or_else(|e| panic!("{}: {e}", c.label));
+            assert!(scene.footing.is_some(), "{}: an envelope needs a [footing]", c.label);
+            let qs = scene.solver.mode == otm_core::quasi_static::Mode::QuasiStatic;
+            assert_eq!(panel_of(c.label).1, qs, "{}: drawn as {} but runs in the other mode", c.label, qs);
+            assert!(!is_case("no_such_case") && is_case(c.label));
         }
     }
 }

@@ -157,3 +157,63 @@ fn a_result_read_before_its_time_says_so() {
     let v: serde_json::Value = serde_json::from_str(whole.lines().last().unwrap()).unwrap();
     assert!(v["results"].as_array().unwrap().iter().all(|r| r.get("read_at").is_none()), "{v}");
 }
+
+/// `otm envelope` refuses a point outside (0, 1) and a scene without a rigid footing by name,
+/// before it runs anything.
+#[test]
+fn an_envelope_refuses_bad_points_and_scenes_without_a_footing() {
+    let run = |args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_otm"))
+            .arg("envelope")
+            .args(args)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let out = std::env::temp_dir().join(format!("otm-envelope-{}", std::process::id()));
+    let out = out.to_str().unwrap();
+    let err = run(&["footing_vhm", "--at", "0.5,1.2", "--divisions", "8", "--out", out]);
+    assert!(err.contains("--at 1.2") && err.contains("between 0 and 1"), "{err}");
+    let err = run(&["footing_vhm", "--at", "0.5", "--divisions", "8", "--displacement=-1", "--out", out]);
+    assert!(err.contains("--displacement -1"), "{err}");
+    let err = run(&["footing_vm", "--pair", "vm", "--at", "0.5", "--divisions", "4", "--out", out]);
+    assert!(err.contains("has no [footing]"), "{err}");
+    assert!(!std::path::Path::new(out).join("envelope.md").exists(), "an envelope was written");
+}
+
+/// The normalised V-H envelope of the rough strip at V = 0.75 V_ult lies on Green's (1954)
+/// solution (h = 0.78576) on a coarse graded mesh, where the absolute reading (V held at 0.75 of
+/// Prandtl's load, H against s_u B) is several times further off: the mesh's V_ult and H_ult are
+/// both high, and normalising by them is what a macro-element's envelope does.
+#[test]
+fn the_normalised_envelope_meets_green_on_a_coarse_mesh() {
+    let out = std::env::temp_dir().join(format!("otm-envelope-green-{}", std::process::id()));
+    let o = Command::new(env!("CARGO_BIN_EXE_otm"))
+        .args(["envelope", "footing_vhm", "--at", "0.75", "--divisions", "16", "--out"])
+        .arg(&out)
+        .args(["--set", "solver.increments=10"])
+        .args(["--set", "mesh.refine={ x = [-1.2, 1.2], y = [-0.8, 0.0], factor = 4 }"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(out.join("envelope.csv")).unwrap();
+    let field = |kind: &str, col: usize| -> f64 {
+        let line = csv.lines().find(|l| l.split(',').nth(1) == Some(kind)).unwrap_or_else(|| panic!("{csv}"));
+        line.split(',').nth(col).unwrap().parse().unwrap()
+    };
+    let (v_ult, h_ult, h, normalised) = (field("V_ult", 4), field("H_ult", 4), field("point", 4), field("point", 5));
+    assert_eq!(normalised, h / h_ult);
+    assert!((field("point", 3) - 0.75 * v_ult).abs() <= 1e-9 * v_ult);
+    // Measured 2026-12-23: +1.62% (V_ult +2.7% and H_ult +18.1% over their closed forms; the
+    // absolute reading, H = 18860 N/m at V = 0.75 of V_ult, is +20% against Green).
+    let green = 0.785762;
+    assert!((normalised / green - 1.0).abs() < 0.02, "H / H_ult = {normalised} against Green's {green}");
+    // Both capacities of this mesh lie above the closed forms, so the absolute reading is worse.
+    assert!(v_ult > 102831.85 && h_ult > 20000.0, "V_ult {v_ult}, H_ult {h_ult}");
+    assert!((h / 20000.0 / green - 1.0).abs() > 2.0 * (normalised / green - 1.0).abs());
+    assert!(out.join("envelope.md").exists() && out.join("envelope.png").exists());
+    let _ = std::fs::remove_dir_all(&out);
+}
