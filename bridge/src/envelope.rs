@@ -73,6 +73,14 @@ impl Pair {
             Pair::Vm => None,
         }
     }
+
+    /// A normalised upper bound at `v`, where one is derived here ([`scoop_m`] for V-M).
+    pub fn bound(self, v: f64) -> Option<f64> {
+        match self {
+            Pair::Vh => None,
+            Pair::Vm => Some(scoop_m(v)),
+        }
+    }
 }
 
 /// Green's (1954) V-H envelope of a rough strip on weightless Tresca soil, normalised:
@@ -104,6 +112,57 @@ pub fn green_h(v: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+/// An upper bound of the V-M envelope of a bonded rough strip on weightless Tresca soil (H = 0),
+/// normalised: `M / M_ult` at `v = V / V_ult`, `V_ult = (2 + pi) s_u B`, from the family of
+/// circular scoops that turn a rigid block of soil with the footing (derived in
+/// reports/footing_vhm.md). A block bounded by a circular arc through the footing's edge
+/// `x = -B/2` and centred at `(x_c, y_c)` (`x_c >= 0`, so the arc meets the surface again at
+/// `2 x_c + B/2`, beyond the other edge) turning at rate `omega` moves the footing by
+/// `theta' = omega`, `w' = x_c omega` (down) and dissipates `s_u 2 alpha R^2 omega`, with
+/// `a = x_c + B/2`, `R^2 = a^2 + y_c^2` and `alpha = atan2(a, y_c)`. So
+/// `M <= min over (x_c, y_c) of s_u 2 alpha R^2 - V x_c`: at `x_c = 0` the pure scoop,
+/// `0.690 s_u B^2`, whatever V, up to `V = 2.760 s_u B = 0.537 V_ult`; past it the centre
+/// moves off the axis and the bound falls (0.842 at v = 0.75, 0.542 at 0.9). Only an upper bound
+/// of one family: near `V_ult` mechanisms of Prandtl's kind carry less.
+pub fn scoop_m(v: f64) -> f64 {
+    if !(0.0..=1.0).contains(&v) {
+        return f64::NAN;
+    }
+    let vp = v * (2.0 + std::f64::consts::PI);
+    // B = s_u = 1: the dissipation less V's work, smallest over y_c for one x_c.
+    let at = |xc: f64| {
+        let a = xc + 0.5;
+        golden(|yc: f64| 2.0 * a.atan2(yc) * (a * a + yc * yc) - vp * xc, -5.0, 5.0)
+    };
+    golden(at, 0.0, 3.0) / at_zero()
+}
+
+/// The pure scoop's bound `M / (s_u B^2) = alpha / (2 sin^2 alpha)` at `tan alpha = 2 alpha`.
+fn at_zero() -> f64 {
+    golden(|yc: f64| 2.0 * 0.5f64.atan2(yc) * (0.25 + yc * yc), -5.0, 5.0)
+}
+
+/// The smallest value of a unimodal `f` on `[lo, hi]` (golden-section search to 1e-12 in x).
+fn golden(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
+    let r = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut x1, mut x2) = (hi - r * (hi - lo), lo + r * (hi - lo));
+    let (mut f1, mut f2) = (f(x1), f(x2));
+    while hi - lo > 1e-12 {
+        if f1 <= f2 {
+            hi = x2;
+            (x2, f2) = (x1, f1);
+            x1 = hi - r * (hi - lo);
+            f1 = f(x1);
+        } else {
+            lo = x1;
+            (x1, f1) = (x2, f2);
+            x2 = lo + r * (hi - lo);
+            f2 = f(x2);
+        }
+    }
+    f1.min(f2)
 }
 
 /// What to run.
@@ -352,7 +411,9 @@ fn write_md(all: &[Resolution], req: &Request, title: &str, path: &Path) -> Resu
         req.displacement,
         match req.pair {
             Pair::Vh => "Green (1954), rough strip, weightless Tresca soil",
-            Pair::Vm => "none here (no published V-M envelope could be read)",
+            Pair::Vm =>
+                "none here (no published V-M envelope could be read); the upper bound is that of the circular \
+                 scoops (reports/footing_vhm.md)",
         }
     )?;
     let sets: Vec<String> = req.sets.iter().map(|(k, v)| format!("{k}={v}")).collect();
@@ -361,22 +422,23 @@ fn write_md(all: &[Resolution], req: &Request, title: &str, path: &Path) -> Resu
     }
     writeln!(
         s,
-        "| divisions | points | V_ult [N/m] | {x}_ult | v = V / V_ult | {x} | {x} / {x}_ult | reference | error | wall time (3 runs) [s] | ended |"
+        "| divisions | points | V_ult [N/m] | {x}_ult | v = V / V_ult | {x} | {x} / {x}_ult | reference | error | upper bound | wall time (3 runs) [s] | ended |"
     )?;
-    writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")?;
+    writeln!(s, "|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|")?;
     for r in all {
         for p in &r.points {
             let (refs, err) = match p.reference {
                 Some(h) => (format!("{h:.5}"), format!("{:+.2}%", 100.0 * (p.normalised - h) / h)),
                 None => ("-".into(), "-".into()),
             };
+            let bound = req.pair.bound(p.v).map_or("-".to_string(), |b| format!("{b:.5}"));
             let ended =
                 p.run.stopped.as_deref().map_or("at its end".to_string(), |w| {
                     format!("stopped: {}", w.replace('|', "/").replace('\n', " "))
                 });
             writeln!(
                 s,
-                "| {} | {} | {:.6e} | {:.6e} | {} | {:.6e} | {:.5} | {refs} | {err} | {:.1} | {ended} |",
+                "| {} | {} | {:.6e} | {:.6e} | {} | {:.6e} | {:.5} | {refs} | {err} | {bound} | {:.1} | {ended} |",
                 r.divisions,
                 r.v_ult.material_points,
                 r.v_ult.load,
@@ -425,15 +487,23 @@ where
         mesh.disable_x_axis().disable_y_axis();
     }
     mesh.draw().map_err(e)?;
-    if pair == Pair::Vh {
-        let curve = (0..=200).map(|i| {
-            let v = i as f64 / 200.0;
-            (green_h(v), v)
-        });
-        let line = chart.draw_series(LineSeries::new(curve, BLACK.stroke_width(2))).map_err(e)?;
-        if labels {
-            line.label("Green (1954)").legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
-        }
+    let curve: Vec<(f64, f64)> = (0..=100)
+        .filter_map(|i| {
+            let v = i as f64 / 100.0;
+            pair.reference(v).or(pair.bound(v)).map(|x| (x, v))
+        })
+        .collect();
+    let name = match pair {
+        Pair::Vh => "Green (1954)",
+        Pair::Vm => "circular scoops (upper bound)",
+    };
+    let line = if pair == Pair::Vh {
+        chart.draw_series(LineSeries::new(curve, BLACK.stroke_width(2))).map_err(e)?
+    } else {
+        chart.draw_series(DashedLineSeries::new(curve, 8, 5, BLACK.stroke_width(2))).map_err(e)?
+    };
+    if labels {
+        line.label(name).legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
     }
     for (i, r) in all.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
@@ -449,7 +519,13 @@ where
         chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled()))).map_err(e)?;
     }
     if labels {
-        chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw().map_err(e)?;
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(e)?;
     }
     root.present().map_err(e)?;
     Ok(())
@@ -474,5 +550,21 @@ mod tests {
         let hs: Vec<f64> = (50..=100).map(|i| green_h(i as f64 / 100.0)).collect();
         assert!(hs.windows(2).all(|w| w[1] < w[0]));
         assert!(green_h(1.5).is_nan() && green_h(-0.1).is_nan());
+    }
+
+    #[test]
+    fn the_scoop_bound_is_the_pure_scoop_up_to_half_of_v_ult_and_falls_past_it() {
+        // tan(alpha) = 2 alpha: M / (s_u B^2) = 0.69003 (reports/footing_vhm.md).
+        assert!((at_zero() - 0.690025).abs() < 1e-6, "{}", at_zero());
+        // d(dissipation)/d(x_c) at x_c = 0 is 4 x 0.690 s_u B: flat to V = 2.760 s_u B.
+        let v_star = 4.0 * at_zero() / (2.0 + std::f64::consts::PI);
+        assert!((v_star - 0.5368).abs() < 1e-3, "{v_star}");
+        for v in [0.0, 0.25, 0.5, v_star - 1e-3] {
+            assert!((scoop_m(v) - 1.0).abs() < 1e-9, "{v}: {}", scoop_m(v));
+        }
+        assert!((scoop_m(0.75) - 0.84230).abs() < 1e-4, "{}", scoop_m(0.75));
+        assert!((scoop_m(0.9) - 0.54230).abs() < 1e-4, "{}", scoop_m(0.9));
+        let ms: Vec<f64> = (55..=100).map(|i| scoop_m(i as f64 / 100.0)).collect();
+        assert!(ms.windows(2).all(|w| w[1] < w[0]));
     }
 }
