@@ -73,16 +73,7 @@ pub fn run(req: &Request, out: &Path) -> Result<Vec<Curve>> {
         };
         title.clone_from(&scene.name);
         let mut sim = Simulation::new(scene)?;
-        eprint!("curve: {} divisions {d} ... ", req.result);
-        let (stopped, summary) = match sim.run(|_| {}) {
-            Ok(s) => (None, s),
-            Err(e) => {
-                let why = format!("{e:#}");
-                eprint!("stopped ({why}) ");
-                (Some(why), sim.summary())
-            }
-        };
-        eprintln!("{:.1} s", summary.wall_time_s);
+        let (stopped, summary) = run_to_end(&mut sim, &format!("curve: {} divisions {d}", req.result));
         if let Some(r) = summary.results.get(col) {
             unit.clone_from(&r.unit);
             reference = reference.or(r.reference);
@@ -113,6 +104,23 @@ pub fn run(req: &Request, out: &Path) -> Result<Vec<Curve>> {
     plot(&curves, req.result, &unit, &out.join("curve.svg"), true)?;
     plot(&curves, req.result, &unit, &out.join("curve.png"), false)?;
     Ok(curves)
+}
+
+/// Run `sim` to its end time, saying `what` and the wall time (or why it stopped) on standard
+/// error: `(why it stopped, if it did; the summary of what it ran)`. A stopped run keeps its
+/// history up to the stop.
+pub fn run_to_end(sim: &mut Simulation, what: &str) -> (Option<String>, otm_core::run::Summary) {
+    eprint!("{what} ... ");
+    let (stopped, summary) = match sim.run(|_| {}) {
+        Ok(s) => (None, s),
+        Err(e) => {
+            let why = format!("{e:#}");
+            eprint!("stopped ({why}) ");
+            (Some(why), sim.summary())
+        }
+    };
+    eprintln!("{:.1} s", summary.wall_time_s);
+    (stopped, summary)
 }
 
 /// The value of a curve at settlement `s`, interpolated linearly between history rows; `None`

@@ -251,16 +251,7 @@ fn run_one(req: &Request, d: usize, extra: &[(&str, String)], dof: &str, what: &
     ));
     let scene = Scene::from_file_with(req.scene, &sets).with_context(|| format!("scene {}", req.scene.display()))?;
     let mut sim = Simulation::new(scene)?;
-    eprint!("envelope: {d} divisions, {what} ... ");
-    let (stopped, summary) = match sim.run(|_| {}) {
-        Ok(s) => (None, s),
-        Err(e) => {
-            let why = format!("{e:#}");
-            eprint!("stopped ({why}) ");
-            (Some(why), sim.summary())
-        }
-    };
-    eprintln!("{:.1} s", summary.wall_time_s);
+    let (stopped, summary) = crate::curve::run_to_end(&mut sim, &format!("envelope: {d} divisions, {what}"));
     let load = summary.results.first().map_or(f64::NAN, |r| r.value);
     Ok(Run {
         load,
@@ -360,28 +351,22 @@ fn write_csv(all: &[Resolution], pair: Pair, path: &Path) -> Result<()> {
     let x = pair.symbol();
     for r in all {
         let f = |v: f64| format!("{v:e}");
-        w.write_record([
-            r.divisions.to_string(),
-            "V_ult".into(),
-            f(1.0),
-            f(0.0),
-            f(r.v_ult.load),
-            f(0.0),
-            f(0.0),
-            f(r.v_ult.wall_time_s),
-            String::new(),
-        ])?;
-        w.write_record([
-            r.divisions.to_string(),
-            format!("{x}_ult"),
-            f(0.0),
-            f(0.0),
-            f(r.x_ult.load),
-            f(1.0),
-            f(1.0),
-            f(r.x_ult.wall_time_s),
-            String::new(),
-        ])?;
+        // The two capacities, as the envelope's ends: (kind, v, load, normalised, wall time).
+        for (kind, v, run, norm) in
+            [("V_ult".to_string(), 1.0, &r.v_ult, 0.0), (format!("{x}_ult"), 0.0, &r.x_ult, 1.0)]
+        {
+            w.write_record([
+                r.divisions.to_string(),
+                kind,
+                f(v),
+                f(0.0),
+                f(run.load),
+                f(norm),
+                f(norm),
+                f(run.wall_time_s),
+                String::new(),
+            ])?;
+        }
         for p in &r.points {
             w.write_record([
                 r.divisions.to_string(),

@@ -375,14 +375,16 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
             rows.extend(old.into_iter().filter(|r| !only.contains(&r.case)));
         }
     }
+    // A case whose scene is missing is skipped, saying so.
+    let find = |scene: &str| {
+        let found = scene_path(scene).ok();
+        if found.is_none() {
+            eprintln!("report: scene {scene} not found, skipped");
+        }
+        found
+    };
     for case in CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.label)) {
-        let path = match scene_path(case.scene) {
-            Ok(p) => p,
-            Err(_) => {
-                eprintln!("report: scene {} not found, skipped", case.scene);
-                continue;
-            }
-        };
+        let Some(path) = find(case.scene) else { continue };
         for &d in if quick { case.quick } else { case.full } {
             let mut sets = vec![("mesh.divisions".to_string(), d.to_string())];
             sets.extend(case.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())));
@@ -424,13 +426,7 @@ pub fn run(quick: bool, only: &[String], out: &Path, scene_path: impl Fn(&str) -
         }
     }
     for case in ENVELOPE_CASES.iter().filter(|c| only.is_empty() || only.iter().any(|o| o == c.label)) {
-        let path = match scene_path(case.scene) {
-            Ok(p) => p,
-            Err(_) => {
-                eprintln!("report: scene {} not found, skipped", case.scene);
-                continue;
-            }
-        };
+        let Some(path) = find(case.scene) else { continue };
         let sets: Vec<(String, String)> = case.sets.iter().map(|(k, v)| (k.to_string(), v.to_string())).collect();
         let req = crate::envelope::Request {
             scene: &path,
