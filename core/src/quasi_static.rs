@@ -138,6 +138,9 @@ const FD_STEP: f64 = 1e-7;
 const JP_TOLERANCE: f64 = 1e-12;
 /// Passes of that fixed point at most per evaluation (footing_dp: 1 to 11).
 const JP_PASSES: usize = 40;
+/// Residual evaluations of one Newton iteration's line search at most ([`Model::line_search`]):
+/// the step falls to 2^-11 of the correction.
+const LINE_SEARCH_TRIALS: usize = 12;
 
 /// The response of one material point to a trial increment.
 #[derive(Debug, Clone, Default)]
@@ -704,22 +707,57 @@ impl Model {
             let l = factor(frame, &k)?;
             let d = solve(frame, &l, &r);
             lu = Some(l);
-            // Backtracking: halve the correction while the residual grows (at most 4 times).
-            let mut alpha = 1.0;
-            let mut trial: Vec<Vec2> = du.iter().zip(&d).map(|(u, d)| u - d * alpha).collect();
-            for _ in 0..4 {
-                match self.residual_only(frame, &trial, t1, dt) {
-                    Ok(rn) if rn <= res_norm * scale * (1.0 - 1e-4 * alpha) || res_norm <= tol * 10.0 => break,
-                    _ => {
-                        alpha *= 0.5;
-                        trial = du.iter().zip(&d).map(|(u, d)| u - d * alpha).collect();
-                    }
-                }
-            }
+            let (alpha, trial) = self.line_search(frame, &du, &d, res_norm * scale, res_norm <= tol * 10.0, t1, dt);
             last_corr = alpha * d.iter().map(|v| v.norm_squared()).sum::<f64>().sqrt();
             du = trial;
         }
         Ok(Solved { du, r, k, evals, lu, iterations, res_norm })
+    }
+
+    /// The step length along the Newton correction `d` from `du` (whose residual norm is `r0`):
+    /// the first of a backtracking sequence whose residual falls by Armijo's fraction, or, if none
+    /// does in [`LINE_SEARCH_TRIALS`], the trial of the smallest residual. `accept` takes the full
+    /// step (the residual is already at the tolerance's scale).
+    ///
+    /// Each trial halves the step. Where the tangent predicts a far softer state than the trial
+    /// meets (a point that yields at the start and unloads along the step: footing_dp at 64
+    /// divisions past its peak, where the correction moves the footing's corner node by twice
+    /// the increment and the full step's residual is 230 times the start's), the descent lies at
+    /// a hundredth of the step. Four halvings, as before, then took 1/16 of it unchecked and the
+    /// residual grew six-fold: 307 Newton iterations and 12 cuts of the increment against 128 and
+    /// 3 now. A safeguarded quadratic backtracking (Dennis and Schnabel: the minimiser of the
+    /// parabola through `r0^2`, its Newton slope `-2 r0^2` and the trial's, within
+    /// `[0.1, 0.5] alpha`) took 154 iterations there, and 137 against 103 on footing_vm at 40.
+    #[allow(clippy::too_many_arguments)]
+    fn line_search(
+        &self,
+        frame: &Frame,
+        du: &[Vec2],
+        d: &[Vec2],
+        r0: f64,
+        accept: bool,
+        t1: f64,
+        dt: f64,
+    ) -> (f64, Vec<Vec2>) {
+        let at = |alpha: f64| -> Vec<Vec2> { du.iter().zip(d).map(|(u, d)| u - d * alpha).collect() };
+        let mut alpha = 1.0;
+        if accept {
+            return (alpha, at(alpha));
+        }
+        let mut best: Option<(f64, f64)> = None;
+        for _ in 0..LINE_SEARCH_TRIALS {
+            let trial = at(alpha);
+            let rn = self.residual_only(frame, &trial, t1, dt).unwrap_or(f64::INFINITY);
+            if rn <= r0 * (1.0 - 1e-4 * alpha) {
+                return (alpha, trial);
+            }
+            if rn.is_finite() && best.is_none_or(|(_, b)| rn < b) {
+                best = Some((alpha, rn));
+            }
+            alpha *= 0.5;
+        }
+        let alpha = best.map_or(alpha, |(a, _)| a);
+        (alpha, at(alpha))
     }
 
     /// The rigid footing's tangent `d(V, H, M) / d(w, u, theta)` at the converged increment:
@@ -1245,82 +1283,124 @@ impl Model {
             residual: f64::NAN,
             reason: format!("material point {p} at ({:.4e}, {:.4e}) m: {e}", pts.x[p].x, pts.x[p].y),
         };
-        let eval_all = |jstar: &[f64], tangent: bool| -> Result<Vec<PointEval>, Failure> {
-            let evals: Vec<Result<PointEval, Failure>> = (0..np)
+        // The response of point `p` at `jstar`, without its tangent.
+        let eval_one = |p: usize, jstar: &[f64]| -> Result<PointEval, Failure> {
+            let (l, dx) = kin[p];
+            let d33 = jt[p].1;
+            let Response { out, geo, qv, sigma, hist, f, j, dfit } =
+                self.respond(p, &l, d33, jstar[p], dt).map_err(|e| fail_at(p, e))?;
+            Ok(PointEval {
+                out,
+                sigma,
+                hist,
+                f,
+                j,
+                x: pts.x[p] + dx,
+                dfit,
+                d33,
+                tan: [[0.0; 6]; 5],
+                tjp: [0.0; 6],
+                qv,
+                tq: [0.0; 6],
+                geo,
+                tgeo: [[0.0; 6]; 5],
+            })
+        };
+        // Every point's, collected straight into one vector (a point's record is about 1 kB;
+        // moving a vector of results into it took a seventh of a residual's time on footing_dp).
+        // Where a point fails, the first failing point in order is named on any number of
+        // threads (rayon returns any of the errors).
+        let eval_all = |jstar: &[f64]| -> Result<Vec<PointEval>, Failure> {
+            (0..np)
                 .into_par_iter()
                 .with_min_len(128)
-                .map(|p| {
-                    let (l, dx) = kin[p];
-                    let d33 = jt[p].1;
-                    let Response { out, geo, qv, sigma, hist, f, j, dfit } =
-                        self.respond(p, &l, d33, jstar[p], dt).map_err(|e| fail_at(p, e))?;
-                    let jp0 = hist.fp.determinant();
-                    let mut e = PointEval {
-                        out,
-                        sigma,
-                        hist,
-                        f,
-                        j,
-                        x: pts.x[p] + dx,
-                        dfit,
-                        d33,
-                        tan: [[0.0; 6]; 5],
-                        tjp: [0.0; 6],
-                        qv,
-                        tq: [0.0; 6],
-                        geo,
-                        tgeo: [[0.0; 6]; 5],
-                    };
-                    if tangent {
-                        for q in 0..6 {
-                            if (q == 4 && !axi) || (q == 5 && !fbar_on) {
-                                continue;
-                            }
-                            let (mut l2, mut d2, mut j2) = (l, d33, jstar[p]);
-                            match q {
-                                0..=3 => l2[(q / 2, q % 2)] += FD_STEP,
-                                4 => d2 += FD_STEP,
-                                _ => j2 += FD_STEP,
-                            }
-                            let r2 = self.respond(p, &l2, d2, j2, dt).map_err(|e| fail_at(p, e))?;
-                            for o in 0..5 {
-                                e.tan[o][q] = (r2.out[o] - out[o]) / FD_STEP;
-                                e.tgeo[o][q] = (r2.geo[o] - geo[o]) / FD_STEP;
-                            }
-                            e.tq[q] = (r2.qv - qv) / FD_STEP;
-                            e.tjp[q] = (r2.hist.fp.determinant() - jp0) / FD_STEP;
-                        }
-                    }
-                    Ok(e)
+                .map(|p| eval_one(p, jstar))
+                .collect::<Result<Vec<_>, _>>()
+                .or_else(|e| {
+                    (0..np).try_for_each(|p| eval_one(p, jstar).map(drop))?;
+                    Err(e)
                 })
-                .collect();
-            evals.into_iter().collect()
         };
-        let mut evals = eval_all(&jstar, tangent)?;
+        // Their tangents by forward differences from those responses (before the patch pressure
+        // is added to `out`), once J* holds: with dilatant flow J* is iterated first, and a
+        // tangent of a superseded J* would be thrown away.
+        let tangent_one = |p: usize, e: &mut PointEval, jstar: &[f64]| -> Result<(), Failure> {
+            let (l, _) = kin[p];
+            let d33 = jt[p].1;
+            let jp0 = e.hist.fp.determinant();
+            for q in 0..6 {
+                if (q == 4 && !axi) || (q == 5 && !fbar_on) {
+                    continue;
+                }
+                let (mut l2, mut d2, mut j2) = (l, d33, jstar[p]);
+                match q {
+                    0..=3 => l2[(q / 2, q % 2)] += FD_STEP,
+                    4 => d2 += FD_STEP,
+                    _ => j2 += FD_STEP,
+                }
+                let r2 = self.respond(p, &l2, d2, j2, dt).map_err(|err| fail_at(p, err))?;
+                for o in 0..5 {
+                    e.tan[o][q] = (r2.out[o] - e.out[o]) / FD_STEP;
+                    e.tgeo[o][q] = (r2.geo[o] - e.geo[o]) / FD_STEP;
+                }
+                e.tq[q] = (r2.qv - e.qv) / FD_STEP;
+                e.tjp[q] = (r2.hist.fp.determinant() - jp0) / FD_STEP;
+            }
+            Ok(())
+        };
+        // (As `eval_all`: a failure names the first failing point in order.)
+        let add_tangent = |evals: &mut [PointEval], jstar: &[f64]| -> Result<(), Failure> {
+            evals.par_iter_mut().with_min_len(128).enumerate().try_for_each(|(p, e)| tangent_one(p, e, jstar)).or_else(
+                |e| {
+                    for (p, ev) in evals.iter_mut().enumerate() {
+                        tangent_one(p, ev, jstar)?;
+                    }
+                    Err(e)
+                },
+            )
+        };
+        let mut evals = eval_all(&jstar)?;
         let mut implicit = false;
         if fbar_on {
             // The J^p of the trial (Frame::jp): J* from J^p, the points' responses, their J^p,
             // until it holds (a contraction: the change falls 5 to 7x per pass on footing_dp). A
             // plastically incompressible or elastic state ends at the first check, as before.
-            let mut stale = false;
             for _ in 0..JP_PASSES {
                 let jp_new: Vec<f64> = evals.iter().map(|e| e.hist.fp.determinant()).collect();
                 let change = jp_new.iter().zip(&jp).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
                 if change <= JP_TOLERANCE {
                     break;
                 }
+                // Only the patches where some point's J^p moved get a new J*: the others' points
+                // would answer as they did, to the bit.
+                let mut redo = vec![false; np];
+                for pp in frame.topo.patch_points.iter() {
+                    if pp.iter().any(|&q| jp_new[q as usize].to_bits() != jp[q as usize].to_bits()) {
+                        for &q in pp {
+                            redo[q as usize] = true;
+                        }
+                    }
+                }
                 jp = jp_new;
                 patch_jstar(&jp, &mut jstar, &mut cpt);
-                evals = eval_all(&jstar, false)?;
-                stale = tangent;
-            }
-            if stale {
-                evals = eval_all(&jstar, true)?;
+                let again = |p: usize, e: &mut PointEval| -> Result<(), Failure> {
+                    if redo[p] {
+                        *e = eval_one(p, &jstar)?;
+                    }
+                    Ok(())
+                };
+                evals.par_iter_mut().with_min_len(128).enumerate().try_for_each(|(p, e)| again(p, e)).or_else(|e| {
+                    (0..np).try_for_each(|p| if redo[p] { eval_one(p, &jstar).map(drop) } else { Ok(()) })?;
+                    Err(e)
+                })?;
             }
             implicit = jp.iter().zip(&frame.jp).any(|(a, b)| (a - b).abs() > JP_TOLERANCE);
             if let Ok(mut g) = frame.jp_guess.lock() {
                 g.clone_from(&jp);
             }
+        }
+        if tangent {
+            add_tangent(&mut evals, &jstar)?;
         }
         // The patch pressures of the F-bar forces (fbar::patch_pressures, fbar::force_stress):
         // every point's force stress adds its patch's pressure `Q_c / v_c` on its own volume.
