@@ -1306,20 +1306,22 @@ impl Model {
                 tgeo: [[0.0; 6]; 5],
             })
         };
-        // Every point's, collected straight into one vector (a point's record is about 1 kB;
-        // moving a vector of results into it took a seventh of a residual's time on footing_dp).
+        // Every point's, written in place into one vector (a point's record is about 1 kB; moving
+        // rayon's collected chunks into one took a seventh of a residual's time on footing_dp).
         // Where a point fails, the first failing point in order is named on any number of
         // threads (rayon returns any of the errors).
         let eval_all = |jstar: &[f64]| -> Result<Vec<PointEval>, Failure> {
-            (0..np)
-                .into_par_iter()
+            let mut evals = vec![PointEval::default(); np];
+            evals
+                .par_iter_mut()
                 .with_min_len(128)
-                .map(|p| eval_one(p, jstar))
-                .collect::<Result<Vec<_>, _>>()
+                .enumerate()
+                .try_for_each(|(p, e)| eval_one(p, jstar).map(|v| *e = v))
                 .or_else(|e| {
                     (0..np).try_for_each(|p| eval_one(p, jstar).map(drop))?;
                     Err(e)
-                })
+                })?;
+            Ok(evals)
         };
         // Their tangents by forward differences from those responses (before the patch pressure
         // is added to `out`), once J* holds: with dilatant flow J* is iterated first, and a
