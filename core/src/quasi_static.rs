@@ -1308,19 +1308,9 @@ impl Model {
         };
         // Every point's, written in place into one vector (a point's record is about 1 kB; moving
         // rayon's collected chunks into one took a seventh of a residual's time on footing_dp).
-        // Where a point fails, the first failing point in order is named on any number of
-        // threads (rayon returns any of the errors).
         let eval_all = |jstar: &[f64]| -> Result<Vec<PointEval>, Failure> {
             let mut evals = vec![PointEval::default(); np];
-            evals
-                .par_iter_mut()
-                .with_min_len(128)
-                .enumerate()
-                .try_for_each(|(p, e)| eval_one(p, jstar).map(|v| *e = v))
-                .or_else(|e| {
-                    (0..np).try_for_each(|p| eval_one(p, jstar).map(drop))?;
-                    Err(e)
-                })?;
+            for_each_point(&mut evals, |p, e| eval_one(p, jstar).map(|v| *e = v))?;
             Ok(evals)
         };
         // Their tangents by forward differences from those responses (before the patch pressure
@@ -1350,16 +1340,8 @@ impl Model {
             }
             Ok(())
         };
-        // (As `eval_all`: a failure names the first failing point in order.)
         let add_tangent = |evals: &mut [PointEval], jstar: &[f64]| -> Result<(), Failure> {
-            evals.par_iter_mut().with_min_len(128).enumerate().try_for_each(|(p, e)| tangent_one(p, e, jstar)).or_else(
-                |e| {
-                    for (p, ev) in evals.iter_mut().enumerate() {
-                        tangent_one(p, ev, jstar)?;
-                    }
-                    Err(e)
-                },
-            )
+            for_each_point(evals, |p, e| tangent_one(p, e, jstar))
         };
         let mut evals = eval_all(&jstar)?;
         let mut implicit = false;
@@ -1385,15 +1367,11 @@ impl Model {
                 }
                 jp = jp_new;
                 patch_jstar(&jp, &mut jstar, &mut cpt);
-                let again = |p: usize, e: &mut PointEval| -> Result<(), Failure> {
+                for_each_point(&mut evals, |p, e| {
                     if redo[p] {
                         *e = eval_one(p, &jstar)?;
                     }
                     Ok(())
-                };
-                evals.par_iter_mut().with_min_len(128).enumerate().try_for_each(|(p, e)| again(p, e)).or_else(|e| {
-                    (0..np).try_for_each(|p| if redo[p] { eval_one(p, &jstar).map(drop) } else { Ok(()) })?;
-                    Err(e)
                 })?;
             }
             implicit = jp.iter().zip(&frame.jp).any(|(a, b)| (a - b).abs() > JP_TOLERANCE);
@@ -1935,6 +1913,21 @@ fn solve(frame: &Frame, lu: &Factored, rhs: &[Vec2]) -> Vec<Vec2> {
             Vec2::new(if e[0] >= 0 { x[e[0] as usize] } else { 0.0 }, if e[1] >= 0 { x[e[1] as usize] } else { 0.0 })
         })
         .collect()
+}
+
+/// `f` on every point's record, on every core. Where it fails, the failure of the first failing
+/// point in order is returned on any number of threads (rayon returns any of the errors): the
+/// records are then visited once more, in order, up to it.
+fn for_each_point<F>(evals: &mut [PointEval], f: F) -> Result<(), Failure>
+where
+    F: Fn(usize, &mut PointEval) -> Result<(), Failure> + Sync,
+{
+    evals.par_iter_mut().with_min_len(128).enumerate().try_for_each(|(p, e)| f(p, e)).or_else(|err| {
+        for (p, e) in evals.iter_mut().enumerate() {
+            f(p, e)?;
+        }
+        Err(err)
+    })
 }
 
 /// Norm of the residual on the equations (summed per equation).
