@@ -29,7 +29,11 @@
 //! iteration to the next as points yield: on footing_vm at 40 divisions (quasi-static) the lagged
 //! factor needed 13 to 30 BiCGSTAB iterations against 3 to 7 with a fresh one, half of the lagged
 //! solves did not converge in 30 and were factored afresh anyway, and the run took 14.1 s against
-//! 8.7 s. A Cholesky factor costs only a few iterations' worth here.
+//! 8.7 s. A Cholesky factor costs only a few iterations' worth here. Tried again (2026-12-24)
+//! with GMRES and only in Newton's quadratic phase (a relative residual below 1e-2; a fresh
+//! factor where GMRES does not converge): footing_vm at 40 divisions 4.67 s against 4.64 s (37 of
+//! 104 solves lagged), footing_dp at 64 divisions 21.8 / 21.0 s against 19.8 / 19.5 s on one
+//! thread. Dropped again.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;

@@ -89,6 +89,13 @@ pub struct LmeParams {
     /// Newton converges when `|r| sqrt(beta) < newton_tolerance` (dimensionless; `r` of eq. 5
     /// in metres). Default 1e-12, which makes the linear reproduction error
     /// `|sum N_a x_a - x| = |r|` smaller than `1e-12 h / sqrt(gamma*)` (eq. 6).
+    ///
+    /// In the explicit step almost every point takes one Newton iteration from its warm start, so
+    /// two evaluations (footing_vm at 40 divisions, 1000 steps: 2.5 M of one iteration, 46 k of
+    /// none). Measured 2026-12-24, not kept: starting from the multiplier extrapolated in time
+    /// (`2 lambda_n - lambda_n-1`) ends at the warm start in 46 k evaluations at this tolerance,
+    /// 197 k at 1e-10 and 1.15 M (45%) at 1e-9. Saving the second evaluation would take a
+    /// tolerance a thousand times looser, for at most a tenth of the step.
     pub newton_tolerance: f64,
     /// Newton iteration cap before Nelder-Mead takes over (default 30). The Newton polish
     /// after Nelder-Mead uses the same cap.
