@@ -92,10 +92,11 @@ pub struct LmeParams {
     ///
     /// In the explicit step almost every point takes one Newton iteration from its warm start, so
     /// two evaluations (footing_vm at 40 divisions, 1000 steps: 2.5 M of one iteration, 46 k of
-    /// none). Measured 2026-12-24, not kept: starting from the multiplier extrapolated in time
-    /// (`2 lambda_n - lambda_n-1`) ends at the warm start in 46 k evaluations at this tolerance,
-    /// 197 k at 1e-10 and 1.15 M (45%) at 1e-9. Saving the second evaluation would take a
-    /// tolerance a thousand times looser, for at most a tenth of the step.
+    /// none); the second is the cheap shifted one of `eval_shifted`. Measured 2026-12-24, not
+    /// kept: starting from the multiplier extrapolated in time (`2 lambda_n - lambda_n-1`) ends
+    /// at the warm start in 46 k evaluations at this tolerance, 197 k at 1e-10 and 1.15 M (45%)
+    /// at 1e-9. Saving the second evaluation altogether would take a tolerance a thousand times
+    /// looser.
     pub newton_tolerance: f64,
     /// Newton iteration cap before Nelder-Mead takes over (default 30). The Newton polish
     /// after Nelder-Mead uses the same cap.
@@ -152,6 +153,8 @@ struct State {
     g: f64,
     r: Vec2,
     j: Matrix2<f64>,
+    /// The largest `|s_a|^2` of the evaluation's offsets (what bounds a shift's exponents).
+    s2max: f64,
 }
 
 #[inline]
@@ -180,8 +183,11 @@ fn scaled_offsets(x: Vec2, nodes: &[Vec2], ids: &[u32], sb: f64, out: &mut [Vec2
 /// `sum N_a (s_a - r) (s_a - r)^T` of a fourth pass instead.
 fn eval_full(s: &[Vec2], mu: Vec2, n: &mut [f64]) -> State {
     let mut m = f64::NEG_INFINITY;
+    let mut s2max = 0.0f64;
     for (v, sa) in n.iter_mut().zip(s) {
-        let e = -sa.norm_squared() + mu.dot(sa);
+        let s2 = sa.norm_squared();
+        s2max = s2max.max(s2);
+        let e = -s2 + mu.dot(sa);
         *v = e;
         if e > m {
             m = e;
@@ -189,6 +195,33 @@ fn eval_full(s: &[Vec2], mu: Vec2, n: &mut [f64]) -> State {
     }
     // Every exponent minus the largest is <= 0: the vectorised kernel, then the moments in order.
     crate::fastexp::exp_shifted_in_place(n, m);
+    moments(s, n, m, s2max)
+}
+
+/// `|delta|^2 max |s_a|^2` below which [`eval_shifted`] replaces [`eval_full`]: every exponent
+/// then moves by at most 1e-4, and the cubic Taylor factor of its `exp` is exact to 5e-18.
+const SHIFT_SQUARED: f64 = 1e-8;
+
+/// [`eval_full`] at `mu + delta`, from its state and shape functions `n` at `mu`. The exponents
+/// move by `delta . s_a`, so the weights are `N_a exp(delta . s_a)` (with `g` for the shift), and
+/// for a step as small as Newton's last one from a warm start ([`SHIFT_SQUARED`]) the cubic
+/// Taylor factor gives that `exp` to round-off: the pass of the exponents and the `exp` become
+/// one pass of products. In the explicit step almost every point takes one Newton iteration, so
+/// this is the second of its two evaluations (criterion `lme/newton` 375 ns against 491 ns,
+/// 2026-12-24). The products in a pass of their own: folded into the moments' pass, the whole
+/// footing_vm at 40 divisions ran 4% slower (19.3 / 19.4 s against 18.7 / 18.5 s, one thread).
+fn eval_shifted(s: &[Vec2], delta: Vec2, prev: &State, n: &mut [f64]) -> State {
+    for (v, sa) in n.iter_mut().zip(s) {
+        let x = delta.dot(sa);
+        *v *= 1.0 + x * (1.0 + x * (0.5 + x * (1.0 / 6.0)));
+    }
+    moments(s, n, prev.g, prev.s2max)
+}
+
+/// The state of the weights `w_a = exp(e_a - shift)` held in `n` (normalised there to
+/// `N_a = w_a / Z`): the raw moments `Z = sum w_a`, `sum w_a s_a` and `sum w_a s_a s_a^T` in one
+/// pass, `g = shift + log Z`, `r` and the Hessian.
+fn moments(s: &[Vec2], n: &mut [f64], shift: f64, s2max: f64) -> State {
     let (mut z, mut rx, mut ry, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
     for (&w, sa) in n.iter().zip(s) {
         z += w;
@@ -217,7 +250,7 @@ fn eval_full(s: &[Vec2], mu: Vec2, n: &mut [f64]) -> State {
         }
         Matrix2::new(jxx, jxy, jxy, jyy)
     };
-    State { g: m + z.ln(), r, j }
+    State { g: shift + z.ln(), r, j, s2max }
 }
 
 /// `|r|^2` over the trace of the second moments below which [`eval_full`] takes the Hessian from
@@ -255,8 +288,8 @@ fn newton(s: &[Vec2], mu0: Vec2, tol: f64, max_iterations: usize, n: &mut [f64])
     let mut mu = mu0;
     let mut g_prev = f64::INFINITY;
     let mut iterations = 0;
+    let mut state = eval_full(s, mu, n);
     loop {
-        let state = eval_full(s, mu, n);
         let finite = state.g.is_finite() && state.r.iter().all(|v| v.is_finite());
         if finite && state.r.norm() < tol {
             return NewtonOutcome { converged: true, iterations, state, mu };
@@ -278,6 +311,11 @@ fn newton(s: &[Vec2], mu0: Vec2, tol: f64, max_iterations: usize, n: &mut [f64])
         g_prev = state.g;
         mu -= delta;
         iterations += 1;
+        state = if delta.norm_squared() * state.s2max < SHIFT_SQUARED {
+            eval_shifted(s, -delta, &state, n)
+        } else {
+            eval_full(s, mu, n)
+        };
     }
 }
 
@@ -628,6 +666,35 @@ mod tests {
 
     fn neighbours(nodes: &[Vec2], x: Vec2, r: f64) -> Vec<u32> {
         (0..nodes.len() as u32).filter(|&i| (nodes[i as usize] - x).norm() <= r).collect()
+    }
+
+    /// The shifted evaluation is the full one at the shifted multiplier, to round-off, over the
+    /// range of shifts where Newton takes it.
+    #[test]
+    fn a_shifted_evaluation_is_the_full_one_at_the_shifted_multiplier() {
+        let h = 0.1;
+        let nodes = grid(9, 9, h, &[(0.13, -0.21), (-0.07, 0.18), (0.25, 0.05)]);
+        let x = Vec2::new(0.43, 0.37);
+        let beta = 1.8 / (h * h);
+        let sb: f64 = beta.sqrt();
+        let ids = neighbours(&nodes, x, support_radius(beta, 1e-6));
+        let mut s = vec![Vec2::zeros(); ids.len()];
+        scaled_offsets(x, &nodes, &ids, sb, &mut s);
+        let mu = Vec2::new(0.31, -0.17);
+        for delta in [Vec2::new(1e-9, -3e-9), Vec2::new(-2e-6, 1e-6), Vec2::new(1.5e-5, 1.5e-5)] {
+            let (mut n0, mut n1, mut n2) = (vec![0.0; ids.len()], vec![0.0; ids.len()], vec![0.0; ids.len()]);
+            let at = eval_full(&s, mu, &mut n0);
+            assert!(delta.norm_squared() * at.s2max < SHIFT_SQUARED);
+            n1.copy_from_slice(&n0);
+            let shifted = eval_shifted(&s, delta, &at, &mut n1);
+            let full = eval_full(&s, mu + delta, &mut n2);
+            for (a, b) in n1.iter().zip(&n2) {
+                assert!((a - b).abs() <= 1e-15, "N {a} against {b}");
+            }
+            assert!((shifted.r - full.r).norm() <= 1e-15, "r {:?} against {:?}", shifted.r, full.r);
+            assert!((shifted.j - full.j).norm() <= 1e-14, "J {:?} against {:?}", shifted.j, full.j);
+            assert!((shifted.g - full.g).abs() <= 1e-14, "g {} against {}", shifted.g, full.g);
+        }
     }
 
     struct Out {
