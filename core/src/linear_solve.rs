@@ -34,6 +34,13 @@
 //! factor where GMRES does not converge): footing_vm at 40 divisions 4.67 s against 4.64 s (37 of
 //! 104 solves lagged), footing_dp at 64 divisions 21.8 / 21.0 s against 19.8 / 19.5 s on one
 //! thread. Dropped again.
+//!
+//! Tried (2026-12-24, not kept): a nested-dissection ordering of `S` instead of AMD (each part
+//! split by the level of a breadth-first search, from a pseudo-peripheral equation, that halves
+//! it; the sides first, the level last). On footing_dp at 64 divisions the factor holds 3.35 M
+//! entries against AMD's 2.62 M (leaves of 16 to 256 equations alike): the LME tangent's wide
+//! coupling makes every level separator about five cells thick. The quasi-static run took
+//! 32.4 s against 24.3 s, side by side on one thread each.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;
