@@ -41,6 +41,16 @@
 //! entries against AMD's 2.62 M (leaves of 16 to 256 equations alike): the LME tangent's wide
 //! coupling makes every level separator about five cells thick. The quasi-static run took
 //! 32.4 s against 24.3 s, side by side on one thread each.
+//!
+//! Tried (2026-12-24, fifth session, not kept), on footing_dp at 64 divisions, quasi-static, two
+//! threads:
+//! - faer's own parallelism in the numeric factor (its `rayon` feature, `Par::rayon` where the
+//!   pool has more than one thread): 22.2 / 24.5 s against 22.2 / 21.0 s alternated, with more
+//!   CPU time (31-34 s against 26-28 s). Its dense kernels are too small here to gain.
+//! - A sparser preconditioner: `S` without the couplings of nodes more than 3 (or 2) mean cell
+//!   spacings apart, `K` whole in GMRES. 42.7 s (48.2 s) against 20.5 s: the dropped couplings
+//!   are not small (the LME supports reach 2.8 spacings), GMRES needs many more iterations and
+//!   falls back on the LU.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::ldlt::factor::LdltRegularization;

@@ -1,0 +1,31 @@
+//! Times the explicit step as criterion's `step` bench does, for profilers:
+//! `cargo run --release -p otm-core --example step_loop -- DIVISIONS STEPS` runs footing_vm at
+//! DIVISIONS (1.6 DIVISIONS^2 points), `2 x DIVISIONS` steps of loading, then STEPS timed steps on
+//! rayon's pool (`RAYON_NUM_THREADS`), and prints the point-updates per second.
+use otm_core::run::Simulation;
+use otm_core::scene::Scene;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let div: usize = args.first().map_or(Ok(250), |s| s.parse())?;
+    let steps: usize = args.get(1).map_or(Ok(50), |s| s.parse())?;
+    let path = format!("{}/../examples/scenes/footing_vm.toml", env!("CARGO_MANIFEST_DIR"));
+    let scene = Scene::from_file_with(std::path::Path::new(&path), &[("mesh.divisions".into(), div.to_string())])?;
+    let mut sim = Simulation::new(scene)?;
+    for _ in 0..2 * div {
+        sim.model.step()?;
+    }
+    let np = sim.model.points.x.len();
+    let t0 = std::time::Instant::now();
+    for _ in 0..steps {
+        sim.model.step()?;
+    }
+    let t = t0.elapsed().as_secs_f64();
+    println!(
+        "{np} points, {steps} steps, {:.2} ms/step, {:.3} M point-updates/s, threads {}",
+        1e3 * t / steps as f64,
+        np as f64 * steps as f64 / t / 1e6,
+        rayon::current_num_threads()
+    );
+    Ok(())
+}
