@@ -15,6 +15,22 @@
 //! preconditioned ([`gmres`], written here: faer 0.24 has CG, BiCGSTAB and LSMR but no GMRES),
 //! which applies `S^-1` once per iteration where BiCGSTAB applies it twice.
 //!
+//! The factor of `S` is made in single precision (since 2026-12-24, fifth session), and GMRES is
+//! the flexible variant (Saad 1993: it keeps the preconditioned directions, so its answer is
+//! consistent with the products it computed whatever the preconditioner's rounding). The
+//! preconditioner only has to be close to `K^-1`, and `S` differs from `K` by far more than
+//! single precision's rounding times the condition of `S` on these meshes; the products with `K`,
+//! the Krylov space and the answer stay in double precision, to the same tolerances. The dense
+//! kernels of the supernodal factor (most of its time) run twice as wide and move half the bytes.
+//! Measured on two threads, alternated with d882dfb, quasi-static: footing_vm at 80 divisions to
+//! 10 mm 16.9 / 14.6 s against 20.6 / 22.1 s (the same 51 Newton iterations and GMRES counts,
+//! the load within 3e-12), footing_dp at 64 divisions 19.8 / 17.9 s against 24.0 / 24.1 s (the
+//! same 120 iterations, the peak within 4e-7), Cook's membrane at 32 divisions (nu = 0.49999)
+//! 4.56 / 4.50 s against 5.11 / 4.69 s (the tip within 4e-15). Where the single-precision factor
+//! meets a zero pivot, or GMRES with it does not reach the tolerance, the same solve is redone
+//! with the double-precision factor, and that structure's later factors are made in double
+//! precision; then the LU as before.
+//!
 //! `L D L^T` rather than Cholesky: `S` need not be definite. On Cook's membrane at nu = 0.49999 the first iterate of an increment carries
 //! pressures far above the converged ones (the linearised volume change of a rotation), their
 //! geometric stiffness makes `S` indefinite, and the Cholesky factor failed in 27 of 80
@@ -95,6 +111,9 @@ struct Symbolic {
     lu: OnceLock<Result<SymbolicLu<usize>, String>>,
     /// Buffers of a dropped factor, for the next (see [`Spare`]).
     spare: Mutex<Spare>,
+    /// Set where a single-precision factor did not precondition GMRES to convergence: the
+    /// factors of this structure are then made in double precision (see [`Factored::solve`]).
+    single_failed: std::sync::atomic::AtomicBool,
 }
 
 /// The large buffers of a factorisation, kept from a dropped factor for the next one: fresh
@@ -105,13 +124,16 @@ struct Spare {
     k: Option<Vec<f64>>,
     s: Option<Vec<f64>>,
     l: Option<Vec<f64>>,
+    /// `S` and its factor in single precision.
+    s32: Option<Vec<f32>>,
+    l32: Option<Vec<f32>>,
 }
 
 /// `n` zeros, in the spare buffer where there is one.
-fn zeroed(spare: Option<Vec<f64>>, n: usize) -> Vec<f64> {
+fn zeroed<T: Copy + Default>(spare: Option<Vec<T>>, n: usize) -> Vec<T> {
     let mut v = spare.unwrap_or_default();
     v.clear();
-    v.resize(n, 0.0);
+    v.resize(n, T::default());
     v
 }
 
@@ -168,6 +190,7 @@ impl Structure {
                 chol,
                 lu: OnceLock::new(),
                 spare: Mutex::new(Spare::default()),
+                single_failed: std::sync::atomic::AtomicBool::new(false),
             }),
         })
     }
@@ -188,34 +211,66 @@ impl Structure {
             }
         }
         let par = faer::get_global_parallelism();
-        let mut values = zeroed(l0, sy.chol.len_val());
-        let mut mem = MemBuffer::new(sy.chol.factorize_numeric_ldlt_scratch::<f64>(par, Default::default()));
-        let ldlt = sy
-            .chol
-            .factorize_numeric_ldlt(
-                &mut values,
-                SparseColMatRef::new(sy.s.rb(), &s),
-                Side::Lower,
-                LdltRegularization::default(),
-                par,
-                MemStack::new(&mut mem),
-                Default::default(),
-            )
-            .is_ok()
-            && values.iter().all(|v| v.is_finite());
+        // Single precision first (half the memory traffic and twice the SIMD width of the
+        // factor's dense kernels); double precision where it failed on this structure before.
+        if !sy.single_failed.load(std::sync::atomic::Ordering::Relaxed) {
+            let (s32, l32) = sy.spare.lock().map(|mut p| (p.s32.take(), p.l32.take())).unwrap_or_default();
+            let mut s32 = zeroed(s32, s.len());
+            s32.iter_mut().zip(&s).for_each(|(a, &b)| *a = b as f32);
+            let values = ldlt_values(sy, &s32, par, zeroed(l32, sy.chol.len_val()), |v| v.is_finite());
+            if let Ok(mut p) = sy.spare.lock() {
+                p.s32 = Some(s32);
+            }
+            if let Some(values) = values {
+                return Ok(Factored::Preconditioned {
+                    ldlt: Preconditioner { symbolic: sy.clone(), values: Values::Single(values), s: Some(s) },
+                    k,
+                    fallback: OnceLock::new(),
+                    double: OnceLock::new(),
+                });
+            }
+            sy.single_failed.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+        let values = ldlt_values(sy, &s, par, zeroed(l0, sy.chol.len_val()), |v| v.is_finite());
         if let Ok(mut p) = sy.spare.lock() {
             p.s = Some(s);
         }
-        if ldlt {
-            Ok(Factored::Preconditioned {
-                ldlt: Preconditioner { symbolic: sy.clone(), values },
+        match values {
+            Some(values) => Ok(Factored::Preconditioned {
+                ldlt: Preconditioner { symbolic: sy.clone(), values: Values::Double(values), s: None },
                 k,
                 fallback: OnceLock::new(),
-            })
-        } else {
-            Ok(Factored::Lu(lu_of(sy, &k)?))
+                double: OnceLock::new(),
+            }),
+            None => Ok(Factored::Lu(lu_of(sy, &k)?)),
         }
     }
+}
+
+/// The `L D L^T` factor values of `S` (its lower triangle `s` in `sy`'s structure, factored
+/// into `values`), `None` where a pivot vanishes or a value is not `finite`.
+fn ldlt_values<T: faer::traits::ComplexField + Copy>(
+    sy: &Symbolic,
+    s: &[T],
+    par: Par,
+    mut values: Vec<T>,
+    finite: impl Fn(&T) -> bool,
+) -> Option<Vec<T>> {
+    let mut mem = MemBuffer::new(sy.chol.factorize_numeric_ldlt_scratch::<T>(par, Default::default()));
+    let ok = sy
+        .chol
+        .factorize_numeric_ldlt(
+            &mut values,
+            SparseColMatRef::new(sy.s.rb(), s),
+            Side::Lower,
+            LdltRegularization::default(),
+            par,
+            MemStack::new(&mut mem),
+            Default::default(),
+        )
+        .is_ok()
+        && values.iter().all(finite);
+    ok.then_some(values)
 }
 
 /// The LU of `K` with the values `k` (in `sy`'s compressed columns), with the symbolic
@@ -235,7 +290,20 @@ fn lu_of(sy: &Symbolic, k: &[f64]) -> Result<Lu<usize, f64>, String> {
 #[derive(Debug)]
 pub(crate) struct Preconditioner {
     symbolic: Arc<Symbolic>,
-    values: Vec<f64>,
+    values: Values,
+    /// `S`'s lower triangle in double precision, kept with a single-precision factor for a
+    /// double-precision one where that does not converge.
+    s: Option<Vec<f64>>,
+}
+
+/// The factor's values, in single or double precision. Single precision preconditions as well
+/// wherever its rounding, amplified by the condition of `S`, stays well below the difference
+/// between `S` and `K` that GMRES corrects anyway; GMRES runs in double precision on `K` itself,
+/// so the answer is as accurate either way.
+#[derive(Debug)]
+enum Values {
+    Single(Vec<f32>),
+    Double(Vec<f64>),
 }
 
 /// A factored tangent.
@@ -250,6 +318,8 @@ pub(crate) enum Factored {
         /// The values of `K` in the structure's compressed columns.
         k: Vec<f64>,
         fallback: OnceLock<Option<Lu<usize, f64>>>,
+        /// The double-precision factor, made where the single-precision one did not converge.
+        double: OnceLock<Option<Preconditioner>>,
     },
 }
 
@@ -259,7 +329,13 @@ impl Drop for Factored {
         if let Factored::Preconditioned { ldlt, k, .. } = self {
             if let Ok(mut p) = ldlt.symbolic.spare.lock() {
                 p.k = Some(std::mem::take(k));
-                p.l = Some(std::mem::take(&mut ldlt.values));
+                match &mut ldlt.values {
+                    Values::Double(v) => p.l = Some(std::mem::take(v)),
+                    Values::Single(v) => p.l32 = Some(std::mem::take(v)),
+                }
+                if let Some(s) = ldlt.s.take() {
+                    p.s = Some(s);
+                }
             }
         }
     }
@@ -270,7 +346,7 @@ impl Factored {
     pub fn solve(&self, b: &Col<f64>) -> Col<f64> {
         match self {
             Factored::Lu(lu) => lu.solve(b),
-            Factored::Preconditioned { ldlt, k, fallback } => {
+            Factored::Preconditioned { ldlt, k, fallback, double } => {
                 let sy = &ldlt.symbolic;
                 let k_mat = SparseColMatRef::new(sy.k.rb(), k);
                 let n = b.nrows();
@@ -278,12 +354,32 @@ impl Factored {
                 if b.norm_l2() == 0.0 {
                     return x;
                 }
-                let ok = gmres(k_mat, ldlt, b, &mut x);
                 // The residual of K itself, recomputed: GMRES's recurrence for it drifts from the
                 // true one in round-off, the more so where an indefinite S's factor (no pivoting)
                 // is poorly conditioned.
-                if ok && x.iter().all(|v| v.is_finite()) && (k_mat * &x - b).norm_l2() <= TRUE_TOLERANCE * b.norm_l2() {
+                let solved = |pre: &Preconditioner, x: &mut Col<f64>| {
+                    gmres(k_mat, pre, b, x)
+                        && x.iter().all(|v| v.is_finite())
+                        && (k_mat * &*x - b).norm_l2() <= TRUE_TOLERANCE * b.norm_l2()
+                };
+                if solved(ldlt, &mut x) {
                     return x;
+                }
+                // A single-precision factor that did not serve: the double-precision one, made
+                // once, and this structure's later factors in double precision.
+                if let Some(s) = &ldlt.s {
+                    sy.single_failed.store(true, std::sync::atomic::Ordering::Relaxed);
+                    let pre = double.get_or_init(|| {
+                        let par = faer::get_global_parallelism();
+                        ldlt_values(sy, s, par, vec![0.0; sy.chol.len_val()], |v| v.is_finite())
+                            .map(|v| Preconditioner { symbolic: sy.clone(), values: Values::Double(v), s: None })
+                    });
+                    if let Some(pre) = pre {
+                        x.fill(0.0);
+                        if solved(pre, &mut x) {
+                            return x;
+                        }
+                    }
                 }
                 match fallback.get_or_init(|| lu_of(sy, k).ok()) {
                     Some(lu) => lu.solve(b),
@@ -294,30 +390,46 @@ impl Factored {
     }
 }
 
-/// Right-preconditioned GMRES on `K x = b` with `S^-1` (Saad and Schultz; modified Gram-Schmidt,
-/// Givens rotations), from `x = 0`, to `|K x - b| <= TOLERANCE |b|` in at most
-/// [`MAX_ITERATIONS`] products (no restart). Right preconditioning keeps the residual it
-/// measures that of `K` itself. Each iteration applies `S^-1` once, where BiCGSTAB (faer's, used
-/// before 2026-12-24) applied it twice: on footing_dp at 64 divisions (quasi-static) BiCGSTAB
+/// Flexible right-preconditioned GMRES on `K x = b` with `S^-1` (Saad and Schultz; Saad 1993
+/// for the flexible form; modified Gram-Schmidt, Givens rotations), from `x = 0`, to
+/// `|K x - b| <= TOLERANCE |b|` in at most [`MAX_ITERATIONS`] products (no restart). Right
+/// preconditioning keeps the residual it measures that of `K` itself; the flexible form builds
+/// the answer from the preconditioned directions, so it needs no last solve with `S` and holds
+/// with a single-precision factor. Each iteration applies `S^-1` once, where BiCGSTAB (faer's,
+/// used before 2026-12-24) applied it twice: on footing_dp at 64 divisions (quasi-static) BiCGSTAB
 /// took 5.5 iterations per solve on average, 11 triangular solve pairs, GMRES 8.4 iterations and
-/// 9.4 pairs (the last for the answer); one Newton iteration 0.261 s against 0.284 s on one
-/// thread side by side, Cook's membrane at 32 divisions 5.5 / 6.1 s against 6.0 / 6.4 s (the
-/// same 88 iterations, the tip to 7 digits). `false` where it did not
-/// converge (the caller then factors the LU).
+/// 9.4 pairs (the last for the answer, which the flexible form no longer needs); one Newton
+/// iteration 0.261 s against 0.284 s on one thread side by side, Cook's membrane at 32 divisions
+/// 5.5 / 6.1 s against 6.0 / 6.4 s (the same 88 iterations, the tip to 7 digits). `false` where
+/// it did not converge (the caller then tries the double-precision factor, then the LU).
 fn gmres(k: SparseColMatRef<'_, usize, f64>, pre: &Preconditioner, b: &Col<f64>, x: &mut Col<f64>) -> bool {
     let n = b.nrows();
     let bn = b.norm_l2();
     let par = Par::Seq;
     let mut mem = MemBuffer::new(pre.symbolic.chol.solve_in_place_scratch::<f64>(1, par));
     let apply = |v: &Col<f64>, mem: &mut MemBuffer| -> Col<f64> {
-        let mut z = v.clone();
-        LdltRef::new(&pre.symbolic.chol, &pre.values).solve_in_place_with_conj(
-            faer::Conj::No,
-            z.as_mat_mut(),
-            par,
-            MemStack::new(mem),
-        );
-        z
+        match &pre.values {
+            Values::Double(values) => {
+                let mut z = v.clone();
+                LdltRef::new(&pre.symbolic.chol, values).solve_in_place_with_conj(
+                    faer::Conj::No,
+                    z.as_mat_mut(),
+                    par,
+                    MemStack::new(mem),
+                );
+                z
+            }
+            Values::Single(values) => {
+                let mut z = Col::<f32>::from_fn(v.nrows(), |i| v[i] as f32);
+                LdltRef::new(&pre.symbolic.chol, values).solve_in_place_with_conj(
+                    faer::Conj::No,
+                    z.as_mat_mut(),
+                    par,
+                    MemStack::new(mem),
+                );
+                Col::<f64>::from_fn(v.nrows(), |i| f64::from(z[i]))
+            }
+        }
     };
     let mut basis: Vec<Col<f64>> = vec![b * (1.0 / bn)];
     // The Hessenberg columns after their rotations (upper triangular), the rotations and the
@@ -326,8 +438,14 @@ fn gmres(k: SparseColMatRef<'_, usize, f64>, pre: &Preconditioner, b: &Col<f64>,
     let (mut cs, mut sn) = (Vec::<f64>::new(), Vec::<f64>::new());
     let mut g = vec![bn];
     let mut converged = false;
+    // The preconditioned directions `z_j = S^-1 v_j`, kept (flexible GMRES, Saad 1993): the
+    // answer is their combination, so it satisfies the Krylov relation of the products actually
+    // computed even where the preconditioner is applied in single precision (not a fixed linear
+    // operator in double precision), and needs no further solve with `S`.
+    let mut zs: Vec<Col<f64>> = Vec::new();
     for j in 0..MAX_ITERATIONS {
-        let mut w = k * apply(&basis[j], &mut mem);
+        zs.push(apply(&basis[j], &mut mem));
+        let mut w = k * &zs[j];
         let mut col = vec![0.0; j + 2];
         for (i, v) in basis.iter().enumerate() {
             let hij = v.transpose() * &w;
@@ -373,10 +491,10 @@ fn gmres(k: SparseColMatRef<'_, usize, f64>, pre: &Preconditioner, b: &Col<f64>,
         y[i] = v / h[i][i];
     }
     let mut u = Col::<f64>::zeros(n);
-    for (v, &yi) in basis.iter().zip(&y) {
-        u += v * yi;
+    for (z, &yi) in zs.iter().zip(&y) {
+        u += z * yi;
     }
-    *x = apply(&u, &mut mem);
+    *x = u;
     converged
 }
 
@@ -452,5 +570,36 @@ mod tests {
         assert!(residual(&pairs, &vals, &x, &b) < 1e-10);
         let Factored::Preconditioned { fallback, .. } = &f else { panic!("the symmetric part is definite") };
         assert!(fallback.get().is_some_and(|l| l.is_some()), "fell back on the LU");
+    }
+
+    #[test]
+    fn the_factor_is_single_precision_and_double_where_single_does_not_serve() {
+        let n = 200;
+        let b = Col::<f64>::from_fn(n, |i| ((i * 37) % 11) as f64 - 5.0);
+        // A well-conditioned tangent: the single-precision factor, and the answer solves K to
+        // the double-precision tolerance.
+        let (pairs, vals) = matrix(n, 0.3, 1.0, false);
+        let f = Structure::new(n, &pairs).unwrap().factor(&vals).unwrap();
+        let Factored::Preconditioned { ldlt, double, fallback, .. } = &f else { panic!("definite") };
+        assert!(matches!(ldlt.values, Values::Single(_)));
+        let r = residual(&pairs, &vals, &f.solve(&b), &b);
+        assert!(r < TRUE_TOLERANCE, "{r:e}");
+        assert!(double.get().is_none() && fallback.get().is_none(), "single precision served");
+        // A pivot that single precision rounds to zero (the block [[1, 1], [1, 1 + 1e-9]]): the
+        // double-precision factor, for this factor and the structure's later ones.
+        let mut pairs = vec![Pair::new(0, 0), Pair::new(0, 1), Pair::new(1, 0), Pair::new(1, 1)];
+        let mut vals = vec![1.0, 1.0, 1.0, 1.0 + 1e-9];
+        for i in 2..n as isize {
+            pairs.push(Pair::new(i, i));
+            vals.push(2.0);
+        }
+        let s = Structure::new(n, &pairs).unwrap();
+        for _ in 0..2 {
+            let f = s.factor(&vals).unwrap();
+            let Factored::Preconditioned { ldlt, .. } = &f else { panic!("a double-precision factor") };
+            assert!(matches!(ldlt.values, Values::Double(_)));
+            let r = residual(&pairs, &vals, &f.solve(&b), &b);
+            assert!(r < TRUE_TOLERANCE, "{r:e}");
+        }
     }
 }
