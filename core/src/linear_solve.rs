@@ -215,8 +215,9 @@ impl Structure {
         // factor's dense kernels); double precision where it failed on this structure before.
         if !sy.single_failed.load(std::sync::atomic::Ordering::Relaxed) {
             let (s32, l32) = sy.spare.lock().map(|mut p| (p.s32.take(), p.l32.take())).unwrap_or_default();
-            let mut s32 = zeroed(s32, s.len());
-            s32.iter_mut().zip(&s).for_each(|(a, &b)| *a = b as f32);
+            let mut s32 = s32.unwrap_or_default();
+            s32.clear();
+            s32.extend(s.iter().map(|&v| v as f32));
             let values = ldlt_values(sy, &s32, par, zeroed(l32, sy.chol.len_val()), |v| v.is_finite());
             if let Ok(mut p) = sy.spare.lock() {
                 p.s32 = Some(s32);
@@ -408,25 +409,29 @@ fn gmres(k: SparseColMatRef<'_, usize, f64>, pre: &Preconditioner, b: &Col<f64>,
     let par = Par::Seq;
     let mut mem = MemBuffer::new(pre.symbolic.chol.solve_in_place_scratch::<f64>(1, par));
     let apply = |v: &Col<f64>, mem: &mut MemBuffer| -> Col<f64> {
+        // `z := S^-1 z` with the factor's values, in their precision.
+        fn solve<T: faer::traits::ComplexField>(
+            chol: &SymbolicCholesky<usize>,
+            values: &[T],
+            z: &mut Col<T>,
+            mem: &mut MemBuffer,
+        ) {
+            LdltRef::new(chol, values).solve_in_place_with_conj(
+                faer::Conj::No,
+                z.as_mat_mut(),
+                Par::Seq,
+                MemStack::new(mem),
+            );
+        }
         match &pre.values {
             Values::Double(values) => {
                 let mut z = v.clone();
-                LdltRef::new(&pre.symbolic.chol, values).solve_in_place_with_conj(
-                    faer::Conj::No,
-                    z.as_mat_mut(),
-                    par,
-                    MemStack::new(mem),
-                );
+                solve(&pre.symbolic.chol, values, &mut z, mem);
                 z
             }
             Values::Single(values) => {
                 let mut z = Col::<f32>::from_fn(v.nrows(), |i| v[i] as f32);
-                LdltRef::new(&pre.symbolic.chol, values).solve_in_place_with_conj(
-                    faer::Conj::No,
-                    z.as_mat_mut(),
-                    par,
-                    MemStack::new(mem),
-                );
+                solve(&pre.symbolic.chol, values, &mut z, mem);
                 Col::<f64>::from_fn(v.nrows(), |i| f64::from(z[i]))
             }
         }
