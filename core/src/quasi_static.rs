@@ -537,12 +537,14 @@ impl Model {
             // reads it (a co-simulation's footing, a load-controlled footing).
             // The last iteration's factor is the next load-driven increment's predictor whether
             // or not someone reads the tangent (the CLI and a co-simulation take the same path).
+            // Where nobody reads it, Newton kept no converged tangent (`solved.k` is empty) and
+            // nothing is factored: before 2026-12-24 (sixth session) an increment that converged without a Newton
+            // iteration factored that empty tangent here, which failed in both precisions, marked
+            // the structure's single-precision factors as failed and made a sparse LU of zeros
+            // (Cook's membrane at 32 divisions: 17 such increments of 41).
             let newton_lu = solved.lu.take().map(Arc::new);
-            let lu = match &newton_lu {
-                Some(l) if self.tangent_of.is_none() && self.rigid.is_empty() && self.footing.is_none() => l.clone(),
-                _ => Arc::new(factor(&frame, &solved.k)?),
-            };
-            let condensed = self.footing_tangent(&frame, &lu, &solved.k, &solved.r, t1);
+            let lu = if self.reads_tangent() { Some(Arc::new(factor(&frame, &solved.k)?)) } else { None };
+            let condensed = lu.as_ref().and_then(|lu| self.footing_tangent(&frame, lu, &solved.k, &solved.r, t1));
             let tangent = condensed.as_ref().map(|c| c.k);
             if let Some(step) = self.footing_correction(&frame, &solved, &tangent, &loaded, t1)? {
                 outer += 1;
@@ -570,7 +572,8 @@ impl Model {
                 f.tangent = t;
                 f.q_state = f.q_at(t1).0;
             }
-            let stiffness = self.stiffnesses(&frame, &lu, &solved.k, &solved.du, t1);
+            let stiffness =
+                lu.as_ref().map_or((f64::NAN, f64::NAN), |lu| self.stiffnesses(&frame, lu, &solved.k, &solved.du, t1));
             self.qs_last_dt = dt;
             let (res_norm, iterations) = (solved.res_norm, total);
             self.commit(&frame, &solved.du, &solved.r, solved.evals, t1, dt).map_err(|e| Failure {
@@ -590,6 +593,12 @@ impl Model {
             }
             return Ok((iterations, res_norm, stiffness));
         }
+    }
+
+    /// Whether someone reads the converged tangent: a co-simulation's footing stiffness
+    /// ([`Model::tangent_of`]), a rigid load's compliance, a load-controlled footing.
+    fn reads_tangent(&self) -> bool {
+        self.tangent_of.is_some() || !self.rigid.is_empty() || self.footing.is_some()
     }
 
     /// Newton's method on the increment to `t1` of the frame, from the predictor (or from `warm`,
@@ -700,7 +709,7 @@ impl Model {
         };
         // The converged tangent only where someone reads it (the footing's stiffness and its
         // tangent, a rigid load's compliance): it does not steer the next increment.
-        let read_tangent = self.tangent_of.is_some() || !self.rigid.is_empty() || self.footing.is_some();
+        let read_tangent = self.reads_tangent();
         let k = loop {
             let (r1, e1, s1, inputs) = match pending.take() {
                 Some(e) => e,
