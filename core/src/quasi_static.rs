@@ -533,15 +533,14 @@ impl Model {
                 }
             };
             total += solved.iterations;
-            // The reported tangent is that of the converged state: factor it afresh where someone
-            // reads it (a co-simulation's footing, a load-controlled footing).
-            // The last iteration's factor is the next load-driven increment's predictor whether
-            // or not someone reads the tangent (the CLI and a co-simulation take the same path).
-            // Where nobody reads it, Newton kept no converged tangent (`solved.k` is empty) and
-            // nothing is factored: before 2026-12-24 (sixth session) an increment that converged without a Newton
-            // iteration factored that empty tangent here, which failed in both precisions, marked
-            // the structure's single-precision factors as failed and made a sparse LU of zeros
-            // (Cook's membrane at 32 divisions: 17 such increments of 41).
+            // The reported tangent is that of the converged state: it is factored afresh where
+            // someone reads it ([`Model::reads_tangent`]). Where nobody does, Newton kept no
+            // converged tangent (`solved.k` is empty) and nothing is factored. (Until 2026-12-24 an
+            // increment that converged without a Newton iteration factored that empty tangent:
+            // both precisions failed, the structure's single-precision factors were marked as
+            // failed and a sparse LU of zeros was made; Cook's membrane at 32 divisions did so in
+            // 17 of its 41 increments.) The last iteration's factor is the next load-driven
+            // increment's predictor either way (the CLI and a co-simulation take the same path).
             let newton_lu = solved.lu.take().map(Arc::new);
             let lu = if self.reads_tangent() { Some(Arc::new(factor(&frame, &solved.k)?)) } else { None };
             let condensed = lu.as_ref().and_then(|lu| self.footing_tangent(&frame, lu, &solved.k, &solved.r, t1));
