@@ -1,7 +1,8 @@
 //! Times the explicit step as criterion's `step` bench does, for profilers:
-//! `cargo run --release -p otm-core --example step_loop -- DIVISIONS STEPS` runs footing_vm at
-//! DIVISIONS (1.6 DIVISIONS^2 points), `2 x DIVISIONS` steps of loading, then STEPS timed steps on
-//! rayon's pool (`RAYON_NUM_THREADS`), and prints the point-updates per second.
+//! `cargo run --release -p otm-core --example step_loop -- DIVISIONS STEPS [LME_EVERY]` runs
+//! footing_vm at DIVISIONS (1.6 DIVISIONS^2 points), `2 x DIVISIONS` steps of loading, then STEPS
+//! timed steps on rayon's pool (`RAYON_NUM_THREADS`), and prints the point-updates per second.
+//! LME_EVERY sets `solver.lme_every` (the scene's default where it is left out).
 use otm_core::run::Simulation;
 use otm_core::scene::Scene;
 
@@ -10,7 +11,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let div: usize = args.first().map_or(Ok(250), |s| s.parse())?;
     let steps: usize = args.get(1).map_or(Ok(50), |s| s.parse())?;
     let path = format!("{}/../examples/scenes/footing_vm.toml", env!("CARGO_MANIFEST_DIR"));
-    let scene = Scene::from_file_with(std::path::Path::new(&path), &[("mesh.divisions".into(), div.to_string())])?;
+    let mut sets = vec![("mesh.divisions".to_string(), div.to_string())];
+    if let Some(k) = args.get(2) {
+        sets.push(("solver.lme_every".into(), k.clone()));
+    }
+    let scene = Scene::from_file_with(std::path::Path::new(&path), &sets)?;
     let mut sim = Simulation::new(scene)?;
     for _ in 0..2 * div {
         sim.model.step()?;

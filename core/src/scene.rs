@@ -778,6 +778,10 @@ pub struct SolverSpec {
     /// Volumetric stabilisation of F-bar (see `Settings::volumetric_stabilization`; 0 = off).
     #[serde(default = "d_vol_stab")]
     pub volumetric_stabilization: f64,
+    /// Explicit steps between fresh evaluations of every point's LME functions (see
+    /// `Settings::lme_every`; 1 = every step, the paper's scheme). Default 3.
+    #[serde(default = "d_lme_every")]
+    pub lme_every: u32,
     /// Stop after this many steps (a guard against a run that would never end). Default 1e8.
     #[serde(default = "d_max_steps")]
     pub max_steps: u64,
@@ -799,6 +803,9 @@ pub struct SolverSpec {
     pub max_iterations: u32,
 }
 
+fn d_lme_every() -> u32 {
+    crate::integrator::LME_EVERY
+}
 fn d_increments() -> u32 {
     20
 }
@@ -1545,6 +1552,9 @@ impl Scene {
                 ));
             }
         }
+        if s.lme_every == 0 {
+            return Err(invalid("solver.lme_every", s.lme_every, "must be >= 1 (1 evaluates every step)"));
+        }
         if !(s.volumetric_stabilization.is_finite() && s.volumetric_stabilization >= 0.0) {
             return Err(invalid(
                 "solver.volumetric_stabilization",
@@ -1764,6 +1774,7 @@ impl Scene {
             energy_tolerance: s.energy_tolerance,
             stabilization: s.stabilization,
             volumetric_stabilization: s.volumetric_stabilization,
+            lme_every: s.lme_every,
             axisymmetric: s.kinematics == KinematicsSpec::Axisymmetric,
             mode: s.mode,
             newton: Newton { tolerance: s.tolerance, max_iterations: s.max_iterations, ..Newton::default() },
