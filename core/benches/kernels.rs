@@ -8,6 +8,8 @@
 //!   and 1e5 material points on 1 and 2 threads, after `2 x divisions` steps of its loading, so
 //!   that the waves from the footing have crossed the mesh and every point moves, as in a run
 //!   (from rest the LME warm starts are already converged and no point takes a Newton step).
+//!   `OTM_BENCH_LME_EVERY=k` sets the scene's `solver.lme_every` (its default where unset), for
+//!   a side-by-side comparison with the paper's every-step functions (`k = 1`).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use otm_core::lme::{self, LmeParams};
@@ -95,8 +97,11 @@ fn step_benches(c: &mut Criterion) {
         if label == "1e5" && std::env::var("OTM_BENCH_LARGE").is_err() {
             continue;
         }
-        let scene =
-            Scene::from_file_with(std::path::Path::new(&path), &[("mesh.divisions".into(), div.to_string())]).unwrap();
+        let mut sets = vec![("mesh.divisions".to_string(), div.to_string())];
+        if let Ok(k) = std::env::var("OTM_BENCH_LME_EVERY") {
+            sets.push(("solver.lme_every".into(), k));
+        }
+        let scene = Scene::from_file_with(std::path::Path::new(&path), &sets).unwrap();
         for threads in [1, 2] {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             let mut sim = pool.install(|| Simulation::new(scene.clone()).unwrap());

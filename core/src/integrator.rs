@@ -72,8 +72,9 @@ pub struct Settings {
     ///
     /// Measured against 1 (2026-12-25, one run each, 2 cores): footing_vm, footing_dp,
     /// footing_dp_body, footing_circular, footing_soft_clay, rubber_block and the elastic and
-    /// axisymmetric blocks move by at most 0.01% in every reading (footing_vm_large's 200 mm load
-    /// by 0.07%, Taylor bar's radius by 0.003%). Default [`LME_EVERY`].
+    /// axisymmetric blocks move by at most 0.01% in every reading with a reference
+    /// (footing_vm_large's 200 mm load by 0.07%, Taylor bar's radius by 0.003%; maxima over the
+    /// points, such as the Taylor bar's plastic strain, by up to 0.8%). Default [`LME_EVERY`].
     pub lme_every: u32,
     /// Remap a point when a principal stretch relative to the last remap leaves
     /// `[1 - tol, 1 + tol]`. Default 0.2.
