@@ -61,20 +61,25 @@ pub struct Settings {
     /// whose step's `|dF - I|` times `lme_every` passes [`LME_DRIFT`] (the impact face of the
     /// Taylor bar), and every point after a quasi-static increment get fresh functions at once.
     ///
-    /// Why at most 3: each refresh moves the functions by the difference between the pushed and
-    /// the fresh ones (LME is not affine-covariant), a small kick repeated every `lme_every`
-    /// steps, i.e. at the angular frequency `2 pi / (lme_every dt)`. Any stable step has
-    /// `dt <= 2 / omega_max`, so with `lme_every <= 3` that frequency lies above the whole
-    /// spectrum (at least 1.05 `omega_max`); at 4 and the default cfl 0.8 it falls on the top of
-    /// it (0.98 `omega_max`), and the elastic compression_block at 16 divisions leaves the
-    /// homogeneous path by 40% (min J 0.7206 at 4 against 0.72698 at 1; 0.72706
-    /// at 3 and 0.72699 at 2).
+    /// Why 2: each refresh moves the functions by the difference between the pushed and the fresh
+    /// ones (LME is not affine-covariant), a small kick repeated every `lme_every` steps, i.e. a
+    /// forcing of per-step phase `2 pi / lme_every`. Central differences carry a mode of
+    /// frequency `omega` with the per-step phase `2 asin(omega dt / 2)`, so the kicks resonate
+    /// with modes at `omega dt = 2 sin(pi / lme_every)`: 2 for `lme_every = 2`, the stability
+    /// limit itself, above every mode of a stable step; 1.73 for 3, i.e. 1.08 `omega_max` at the
+    /// default cfl 0.8, just above the top of the spectrum; 1.41 for 4, 0.88 `omega_max`,
+    /// inside it. Measured on the elastic compression_block (40%, its min J homogeneous at
+    /// 0.7269): at 16 divisions 0.72699 / 0.72706 / 0.7206 for 2 / 3 / 4 against 0.72698 for 1; at
+    /// 8 divisions 0.72695 for 2 and 0.72379 for 3 against 0.72693 (the force -0.016% and -0.13%
+    /// of the closed form against -0.008%). Three is 1.36x on the step at 1e5 points where two is
+    /// 1.17x (one thread), but it excites the top modes near resonance; two is the default.
     ///
-    /// Measured against 1 (2026-12-25, one run each, 2 cores): footing_vm, footing_dp,
-    /// footing_dp_body, footing_circular, footing_soft_clay, rubber_block and the elastic and
-    /// axisymmetric blocks move by at most 0.01% in every reading with a reference
-    /// (footing_vm_large's 200 mm load by 0.07%, Taylor bar's radius by 0.003%; maxima over the
-    /// points, such as the Taylor bar's plastic strain, by up to 0.8%). Default [`LME_EVERY`].
+    /// Measured against 1 (2026-12-25, one run each, 2 cores), `lme_every = 3`: footing_vm,
+    /// footing_dp, footing_dp_body (32 divisions), footing_circular, footing_soft_clay,
+    /// rubber_block and the axisymmetric cylinder move by at most 0.01% in every reading with a
+    /// reference (footing_vm_large's 200 mm load by 0.07%, the Taylor bar's radius by 0.003%;
+    /// maxima over the points, such as the Taylor bar's plastic strain, by up to 0.8%). With 2:
+    /// see `core/tests/lme_every.rs` and the README. Default [`LME_EVERY`].
     pub lme_every: u32,
     /// Remap a point when a principal stretch relative to the last remap leaves
     /// `[1 - tol, 1 + tol]`. Default 0.2.
@@ -194,7 +199,7 @@ pub enum StableStep {
 }
 
 /// Default of [`Settings::lme_every`].
-pub const LME_EVERY: u32 = 3;
+pub const LME_EVERY: u32 = 2;
 
 /// A point's LME functions are evaluated afresh at every step, whatever [`Settings::lme_every`]
 /// says, while its step's `|dF - I|` (Frobenius) times `lme_every` passes this.

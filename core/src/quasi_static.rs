@@ -41,6 +41,19 @@
 //! on Cook's membrane at 32 divisions one tangent and one factorisation fewer per increment for
 //! the same number of iterations, the tip unchanged to 3e-7 relative.
 //!
+//! Tried (2026-12-25, not kept): viscous stabilisation of the increments, as Abaqus's automatic
+//! stabilisation does it: nodal dampers `c m_a du_a / dt` in the residual and `c m_a / dt` on the
+//! tangent's diagonal, `c` set so that they dissipate a fraction of the first increment's
+//! internal work. On footing_dp at 64 divisions the two increments that are cut stall at a
+//! relative residual of 0.15-0.19 for eight iterations, with line-search steps of 1e-3 to 8e-3
+//! of the correction, whose largest component (0.5 to 3.8 m) is the surface node just beyond the
+//! footing's edge (heaved by 4 cm): a nearly singular tangent there. With the fraction 2e-4 the
+//! run took 110 iterations and one cut against 120 and two (16.1 s against 15.7 s), but the peak
+//! moved by +0.21% for a dissipation of 0.07% of the internal work (the dampers resist the whole
+//! mechanism's motion); 2e-3: 129 iterations, the peak +1.25%. The number of iterations follows
+//! the plastic path, not the increments: 114 / 121 / 120 iterations with 10 / 14 / 20
+//! increments.
+//!
 //! After convergence the increment is committed and Algorithm 2's remapping and LME update run at
 //! the new positions, as between two explicit steps. An increment that does not converge is cut
 //! in half (the state is untouched by a failed attempt), up to [`Newton::max_cuts`] times; then it

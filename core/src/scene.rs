@@ -779,7 +779,7 @@ pub struct SolverSpec {
     #[serde(default = "d_vol_stab")]
     pub volumetric_stabilization: f64,
     /// Explicit steps between fresh evaluations of every point's LME functions (see
-    /// `Settings::lme_every`; 1 = every step, the paper's scheme). Default 3.
+    /// `Settings::lme_every`; 1 = every step, the paper's scheme). Default 2.
     #[serde(default = "d_lme_every")]
     pub lme_every: u32,
     /// Stop after this many steps (a guard against a run that would never end). Default 1e8.

@@ -1,8 +1,8 @@
 //! `solver.lme_every`: the LME functions evaluated afresh every few explicit steps, the gradients
-//! pushed forward in between (`otm_core::integrator::Settings::lme_every`), give the results of
-//! evaluating them every step (Algorithm 2) to a few 1e-5, and do not excite the elastic block's
-//! mesh modes (a refresh every 4 steps does: the kick of every refresh then falls inside the
-//! spectrum; see the setting's docs).
+//! pushed forward in between (`otm_core::integrator::Settings::lme_every`, default 2), give the
+//! results of evaluating them every step (Algorithm 2) to a few 1e-5, and do not excite the
+//! elastic block's mesh modes (a refresh every 4 steps does: the kick of every refresh then
+//! resonates with modes inside the spectrum; see the setting's docs).
 
 use otm_core::run::Simulation;
 use otm_core::scene::Scene;
@@ -17,24 +17,26 @@ fn results(name: &str, sets: &[(&str, &str)], every: u32) -> Vec<(String, f64)> 
 }
 
 #[test]
-fn functions_every_third_step_give_the_results_of_every_step() {
+fn functions_every_other_step_give_the_results_of_every_step() {
     for (name, sets, names, tol) in [
         ("footing_vm", vec![("mesh.divisions", "10")], vec!["footing_load", "footing_load_at_40mm"], 1e-4),
         ("taylor_bar", vec![("mesh.divisions", "4")], vec!["mushroom_radius", "final_length"], 1e-3),
-        // The elastic block at 40%: fresh every step it stays homogeneous (min J 0.72698); with a
-        // refresh every 4 steps it reads 0.7206.
+        // The elastic block at 40%: fresh every step it stays homogeneous (min J 0.72698 at 16
+        // divisions, 0.72693 at 8); with a refresh every 4 steps it reads 0.7206 at 16, every 3
+        // steps 0.72379 at 8.
         (
             "compression_block",
             vec![("mesh.divisions", "16"), ("output.history_every", "100")],
             vec!["top_force", "min_jacobian"],
             1e-3,
         ),
+        ("compression_block", vec![("mesh.divisions", "8")], vec!["top_force", "min_jacobian"], 1e-3),
     ] {
-        let (a, b) = (results(name, &sets, 1), results(name, &sets, 3));
+        let (a, b) = (results(name, &sets, 1), results(name, &sets, otm_core::integrator::LME_EVERY));
         for n in names {
             let get = |r: &[(String, f64)]| r.iter().find(|(k, _)| k == n).map(|(_, v)| *v).unwrap();
             let (x, y) = (get(&a), get(&b));
-            assert!((y / x - 1.0).abs() < tol, "{name} {n}: every step {x}, every third {y}");
+            assert!((y / x - 1.0).abs() < tol, "{name} {n}: every step {x}, every other {y}");
         }
     }
 }
