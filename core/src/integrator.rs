@@ -8,8 +8,9 @@
 //! 5. stretches: eigenvalues of `C` relative to the last remap;
 //! 6. remapping where a stretch passed the tolerance (new neighbours, `beta` shrinks), and the
 //!    LME functions recomputed at `x_p^{k+1}` for every point that is due (every
-//!    [`Settings::lme_every`] steps, or sooner where the point has deformed by [`LME_DRIFT`]
-//!    since; the others push their gradients forward with the step's `dF`);
+//!    [`Settings::lme_every`] steps, and at every step for a remapped point or one whose step's
+//!    `|dF - I|` passes [`LME_DRIFT`] / `lme_every`; the others push their gradients forward with
+//!    the step's `dF`);
 //! 7. density `rho = M / V` and the lumped nodal mass `m_a = sum_p m_p N_a(x_p)`;
 //! 8. constitutive update;
 //! 9. internal and external forces, accelerations `a = M^-1 (f_ext - f_int)` (with optional
