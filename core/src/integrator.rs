@@ -521,9 +521,18 @@ pub(crate) fn stretched(f: &Mat3, f_remap: &Mat3, tol: f64) -> bool {
     let Some(inv) = f_remap.fixed_view::<2, 2>(0, 0).into_owned().try_inverse() else { return false };
     let r2 = f.fixed_view::<2, 2>(0, 0) * inv;
     let c = r2.transpose() * r2;
-    // Closed-form eigenvalues of the symmetric 2x2 C.
+    // Closed-form eigenvalues of the symmetric 2x2 C, `m +- r`.
     let (m, q) = (0.5 * (c[(0, 0)] + c[(1, 1)]), 0.5 * (c[(0, 0)] - c[(1, 1)]));
-    let r = (q * q + c[(0, 1)] * c[(0, 1)]).sqrt();
+    let rr = q * q + c[(0, 1)] * c[(0, 1)];
+    // Most points are well inside: both eigenvalues within `[(1 - tol)^2, (1 + tol)^2]` by a
+    // margin far above the rounding of the test below, decided without its three square roots
+    // (the same answer).
+    let (lo, hi) = ((1.0 - tol).max(0.0).powi(2), (1.0 + tol).powi(2));
+    let d = (hi - m).min(m - lo) - 1e-12 * (1.0 + hi);
+    if d > 0.0 && rr < d * d {
+        return false;
+    }
+    let r = rr.sqrt();
     [m + r, m - r].iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > tol)
 }
 
@@ -1731,5 +1740,33 @@ mod tests {
         // Infinite tolerance (remapping off) and a singular F_remap never flag.
         assert!(!stretched(&f, &r, f64::INFINITY));
         assert!(!stretched(&f, &diag(0.0, 1.0, 1.0), 0.2));
+    }
+
+    proptest::proptest! {
+        /// The square-root-free shortcut of [`stretched`] gives the full test's answer, also for
+        /// stretches within rounding of the tolerance's edge.
+        #[test]
+        fn the_remap_flag_shortcut_agrees_with_the_full_test(
+            t1 in -3.2f64..3.2, t2 in -3.2f64..3.2, tol in 0.01f64..1.5,
+            e1 in -1e-9f64..1e-9, e2 in -0.5f64..0.5, side in 0usize..4,
+        ) {
+            let full = |f: &Mat3, fr: &Mat3, tol: f64| {
+                let inv = fr.fixed_view::<2, 2>(0, 0).into_owned().try_inverse().unwrap();
+                let r2 = f.fixed_view::<2, 2>(0, 0) * inv;
+                let c = r2.transpose() * r2;
+                let (m, q) = (0.5 * (c[(0, 0)] + c[(1, 1)]), 0.5 * (c[(0, 0)] - c[(1, 1)]));
+                let r = (q * q + c[(0, 1)] * c[(0, 1)]).sqrt();
+                [m + r, m - r].iter().any(|&l| (l.max(0.0).sqrt() - 1.0).abs() > tol)
+            };
+            let rot = |t: f64| Mat3::new(t.cos(), -t.sin(), 0.0, t.sin(), t.cos(), 0.0, 0.0, 0.0, 1.0);
+            let diag = |a: f64, b: f64| Mat3::new(a, 0.0, 0.0, 0.0, b, 0.0, 0.0, 0.0, 1.0);
+            // One stretch at the edge (within 1e-9), the other anywhere around it.
+            let edge = if side % 2 == 0 { 1.0 + tol } else { (1.0 - tol).max(1e-3) };
+            let s1 = edge * (1.0 + e1);
+            let s2 = if side < 2 { s1 * (1.0 + e2) } else { 1.0 + e2 * tol };
+            let fr = diag(1.1, 0.9) * rot(0.3);
+            let f = rot(t1) * diag(s1, s2.max(1e-3)) * rot(t2) * fr;
+            proptest::prop_assert_eq!(stretched(&f, &fr, tol), full(&f, &fr, tol));
+        }
     }
 }

@@ -265,9 +265,15 @@ pub(crate) fn trial(f: &Mat3, fp: &Mat3) -> Result<Trial, MaterialError> {
     if !(j.is_finite() && j > 0.0) || f.iter().any(|v| !v.is_finite()) {
         return Err(MaterialError::InvalidDeformation { det_f: j });
     }
-    let fp_inv = fp.try_inverse().ok_or(MaterialError::InvalidDeformation { det_f: fp.determinant() })?;
-    let fe = f * fp_inv;
-    let ce = fe.transpose() * fe;
+    // A point that has not yielded keeps `F^p = I`: then `F^e = F` (the product with the inverse
+    // of the identity is `F` to the bit), without the inverse.
+    let fe = if *fp == Mat3::identity() {
+        *f
+    } else {
+        let fp_inv = fp.try_inverse().ok_or(MaterialError::InvalidDeformation { det_f: fp.determinant() })?;
+        f * fp_inv
+    };
+    let ce = if is_plane(&fe) { plane_tr_mul(&fe, &fe) } else { fe.transpose() * fe };
     let (lambda, axes) = sym_eigen(&ce);
     if lambda.iter().any(|&l| !(l.is_finite() && l > 0.0)) {
         return Err(MaterialError::InvalidDeformation { det_f: j });
@@ -286,15 +292,71 @@ pub(crate) fn split(v: &Vector3<f64>) -> (f64, Vector3<f64>) {
 /// Algorithm 3 step 4 and the push-forward: from the principal log-space stress `t` and the
 /// principal plastic increment `deps_p`, return `(sigma, F^p_{k+1})`.
 pub(crate) fn finish(tr: &Trial, t: &Vector3<f64>, deps_p: &Vector3<f64>, fp: &Mat3) -> (Mat3, Mat3) {
+    (kirchhoff(tr, t) / tr.j, plastic_update(tr, deps_p, fp))
+}
+
+/// [`finish`]'s Cauchy stress alone, for an elastic step (`F^p` unchanged).
+pub(crate) fn finish_elastic(tr: &Trial, t: &Vector3<f64>) -> Mat3 {
+    kirchhoff(tr, t) / tr.j
+}
+
+/// The push-forward `tau = sum_a T_a / lambda_a (F^e N_a) (x) (F^e N_a)`.
+fn kirchhoff(tr: &Trial, t: &Vector3<f64>) -> Mat3 {
+    if is_plane(&tr.fe) && is_plane(&tr.axes) {
+        // The in-plane block and `tau_33` alone: every other term of the general sum is an exact
+        // zero, so this is the same to the bit (unit-tested), at a third of the products.
+        let (fe, n) = (&tr.fe, &tr.axes);
+        let mut tau = Mat3::zeros();
+        for a in 0..2 {
+            let m0 = fe[(0, 0)] * n[(0, a)] + fe[(0, 1)] * n[(1, a)];
+            let m1 = fe[(1, 0)] * n[(0, a)] + fe[(1, 1)] * n[(1, a)];
+            let s = t[a] / tr.lambda[a];
+            tau[(0, 0)] += m0 * m0 * s;
+            tau[(0, 1)] += m0 * m1 * s;
+            tau[(1, 0)] += m1 * m0 * s;
+            tau[(1, 1)] += m1 * m1 * s;
+        }
+        let m2 = fe[(2, 2)] * n[(2, 2)];
+        tau[(2, 2)] = m2 * m2 * (t[2] / tr.lambda[2]);
+        return tau;
+    }
     let mut tau = Mat3::zeros();
+    for a in 0..3 {
+        let m = tr.fe * tr.axes.column(a);
+        tau += (m * m.transpose()) * (t[a] / tr.lambda[a]);
+    }
+    tau
+}
+
+/// Algorithm 3 step 4: `F^p_{k+1} = exp(Delta eps^p) F^p_k`.
+fn plastic_update(tr: &Trial, deps_p: &Vector3<f64>, fp: &Mat3) -> Mat3 {
     let mut dfp = Mat3::zeros();
     for a in 0..3 {
         let na = tr.axes.column(a);
-        let m = tr.fe * na;
-        tau += (m * m.transpose()) * (t[a] / tr.lambda[a]);
         dfp += (na * na.transpose()) * deps_p[a].exp();
     }
-    (tau / tr.j, dfp * fp)
+    dfp * fp
+}
+
+/// Whether `m` is block diagonal: the in-plane block and `m_33` (every F, F^p and C of a
+/// plane-strain or axisymmetric run).
+#[inline]
+fn is_plane(m: &Mat3) -> bool {
+    m[(0, 2)] == 0.0 && m[(1, 2)] == 0.0 && m[(2, 0)] == 0.0 && m[(2, 1)] == 0.0
+}
+
+/// `a^T b` of two block-diagonal tensors ([`is_plane`]), the same to the bit as the general
+/// product (whose other terms are exact zeros) at a third of its products.
+#[inline]
+fn plane_tr_mul(a: &Mat3, b: &Mat3) -> Mat3 {
+    let mut c = Mat3::zeros();
+    for i in 0..2 {
+        for j in 0..2 {
+            c[(i, j)] = a[(0, i)] * b[(0, j)] + a[(1, i)] * b[(1, j)];
+        }
+    }
+    c[(2, 2)] = a[(2, 2)] * b[(2, 2)];
+    c
 }
 
 /// Eigenvalues and eigenvectors (columns) of a symmetric 3x3 tensor. Plane-strain tensors
@@ -380,6 +442,36 @@ mod tests {
             check(y, x);
         }
         assert!(worst < 1e-15, "{worst}");
+    }
+
+    proptest::proptest! {
+        /// The block-diagonal shortcuts of [`trial`] and [`finish`] give the general products'
+        /// bits (the products with the identity and the exact zeros they skip change nothing).
+        #[test]
+        fn plane_shortcuts_are_the_general_products_to_the_bit(
+            a in 0.3f64..2.0, b in -0.7f64..0.7, c in -0.7f64..0.7, d in 0.3f64..2.0, h in 0.5f64..1.5,
+            pa in 0.8f64..1.2, pb in -0.2f64..0.2, t0 in -1e6f64..1e6, t1 in -1e6f64..1e6, t2 in -1e6f64..1e6,
+            yielded in proptest::bool::ANY,
+        ) {
+            let f = Mat3::new(a, b, 0.0, c, d, 0.0, 0.0, 0.0, h);
+            proptest::prop_assume!(f.determinant() > 0.0);
+            let fp = if yielded { Mat3::new(pa, pb, 0.0, pb, 1.0 / pa + pb * pb / pa, 0.0, 0.0, 0.0, 1.0) } else { Mat3::identity() };
+            let tr = trial(&f, &fp).unwrap();
+            // The general code before the shortcuts.
+            let fe = f * fp.try_inverse().unwrap();
+            let (lambda, axes) = sym_eigen(&(fe.transpose() * fe));
+            proptest::prop_assert_eq!(tr.fe, fe);
+            proptest::prop_assert_eq!(tr.lambda, lambda);
+            proptest::prop_assert_eq!(tr.axes, axes);
+            let t = Vector3::new(t0, t1, t2);
+            let mut tau = Mat3::zeros();
+            for k in 0..3 {
+                let m = fe * axes.column(k);
+                tau += (m * m.transpose()) * (t[k] / lambda[k]);
+            }
+            proptest::prop_assert_eq!(finish_elastic(&tr, &t), tau / tr.j);
+            proptest::prop_assert_eq!(finish(&tr, &t, &Vector3::zeros(), &fp).0, tau / tr.j);
+        }
     }
 
     #[test]

@@ -46,7 +46,8 @@
 //! `Delta gamma = Delta gamma_1 + Delta gamma_2`.
 
 use super::common::{
-    check_solver, finish, overstress, solve_bracketed, split, trial, DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE,
+    check_solver, finish, finish_elastic, overstress, solve_bracketed, split, trial, DEFAULT_MAX_ITERATIONS,
+    DEFAULT_TOLERANCE,
 };
 pub use super::common::{Hardening, Perzyna};
 use super::{bulk_shear, check_elastic, Material, MaterialError, PlasticHistory, UpdateInput};
@@ -228,7 +229,7 @@ impl Material for DruckerPrager {
         let scale = sn + 3.0 * af * p_tr.abs() + beta * c_k;
         let phi_tr = 3.0 * af * p_tr + sn - beta * c_k;
         if phi_tr <= self.tolerance * scale {
-            let (sigma, _) = finish(&tr, &(s_tr + Vector3::repeat(p_tr)), &Vector3::zeros(), &history.fp);
+            let sigma = finish_elastic(&tr, &(s_tr + Vector3::repeat(p_tr)));
             return Ok(sigma);
         }
         let n = if sn > 0.0 { s_tr / sn } else { Vector3::zeros() };

@@ -17,8 +17,8 @@
 //! [`MaterialError::ReturnMapping`]).
 
 use super::common::{
-    affine_return, check_solver, finish, overstress, solve_bracketed, split, trial, DEFAULT_MAX_ITERATIONS,
-    DEFAULT_TOLERANCE, RESIDUAL_FRACTION,
+    affine_return, check_solver, finish, finish_elastic, overstress, solve_bracketed, split, trial,
+    DEFAULT_MAX_ITERATIONS, DEFAULT_TOLERANCE, RESIDUAL_FRACTION,
 };
 pub use super::common::{Hardening, Perzyna};
 use super::{bulk_shear, check_elastic, Material, MaterialError, PlasticHistory, UpdateInput};
@@ -142,7 +142,7 @@ impl Material for J2 {
         let (sy, _) = self.hardening.eval(self.yield_stress, history.eps_p);
         if q_tr - sy <= self.tolerance * sy {
             let t = s_tr + Vector3::repeat(p_tr);
-            let (sigma, _) = finish(&tr, &t, &Vector3::zeros(), &history.fp);
+            let sigma = finish_elastic(&tr, &t);
             return Ok(sigma);
         }
         let d = self.multiplier(q_tr, s_norm, p_tr, history.eps_p, input.dt)?;

@@ -24,7 +24,7 @@
 //!
 //! No hardening and no viscosity: the classics it serves are perfectly plastic.
 
-use super::common::{finish, split, trial};
+use super::common::{finish, finish_elastic, split, trial};
 use super::{bulk_shear, check_elastic, Material, MaterialError, PlasticHistory, UpdateInput};
 use crate::Mat3;
 use nalgebra::Vector3;
@@ -100,7 +100,7 @@ impl Material for Tresca {
         order.sort_by(|&a, &b| t_tr[b].total_cmp(&t_tr[a]));
         let sorted = [t_tr[order[0]], t_tr[order[1]], t_tr[order[2]]];
         let Some(d) = self.plastic_increment(sorted) else {
-            let (sigma, _) = finish(&tr, &t_tr, &Vector3::zeros(), &history.fp);
+            let sigma = finish_elastic(&tr, &t_tr);
             return Ok(sigma);
         };
         let mut deps = Vector3::zeros();
