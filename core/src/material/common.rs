@@ -260,6 +260,10 @@ pub(crate) struct Trial {
 }
 
 /// Algorithm 3 step 1: `C^e_trial = Fp^-T C Fp^-1`, `eps^e_trial = 1/2 log C^e_trial`.
+///
+/// Always inlined: returned by value, the 200-byte state was copied through `memmove` on every
+/// update (2.6% of the explicit step's samples at 36,000 points; the same bits either way).
+#[inline(always)]
 pub(crate) fn trial(f: &Mat3, fp: &Mat3) -> Result<Trial, MaterialError> {
     let j = f.determinant();
     if !(j.is_finite() && j > 0.0) || f.iter().any(|v| !v.is_finite()) {
