@@ -367,7 +367,7 @@ fn plane_tr_mul(a: &Mat3, b: &Mat3) -> Mat3 {
 /// (zero `(0,2)`, `(1,2)` entries, as every F, F^p and C of a plane-strain run) take a closed-form
 /// 2x2 rotation, several times faster than the general iteration.
 pub fn sym_eigen(m: &Mat3) -> (Vector3<f64>, Mat3) {
-    if m[(0, 2)] == 0.0 && m[(1, 2)] == 0.0 && m[(2, 0)] == 0.0 && m[(2, 1)] == 0.0 {
+    if is_plane(m) {
         let (a, b, d) = (m[(0, 0)], 0.5 * (m[(0, 1)] + m[(1, 0)]), m[(1, 1)]);
         let (sn, cs) = half_angle(2.0 * b, a - d);
         let l1 = a * cs * cs + 2.0 * b * sn * cs + d * sn * sn;
