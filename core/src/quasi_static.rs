@@ -1362,35 +1362,33 @@ impl Model {
         if fbar_on {
             patch_jstar(&jp, &mut jstar, &mut cpt);
         }
-        // The response of point `p` at `jstar`, without its tangent.
-        let eval_one = |p: usize, jstar: &[f64]| -> Result<PointEval, Failure> {
+        // The response of point `p` at `jstar`, without its tangent, written into its record in
+        // place: the tangent's fields are left as they are (zero until `tangent_at` fills them).
+        // A record is about 1 kB; built whole and moved in, it took 4.4% of footing_dp's run at
+        // 64 divisions (quasi-static) in `memmove`.
+        let eval_into = |p: usize, jstar: &[f64], e: &mut PointEval| -> Result<(), Failure> {
             let (l, dx) = kin[p];
             let d33 = jt[p].1;
             let Response { out, geo, qv, sigma, hist, f, j, dfit } =
                 self.respond(p, &l, d33, jstar[p], dt).map_err(|e| self.point_failure(p, e))?;
-            Ok(PointEval {
-                out,
-                out0: out,
-                sigma,
-                hist,
-                f,
-                j,
-                x: pts.x[p] + dx,
-                dfit,
-                d33,
-                tan: [[0.0; 6]; 5],
-                tjp: [0.0; 6],
-                qv,
-                tq: [0.0; 6],
-                geo,
-                tgeo: [[0.0; 6]; 5],
-            })
+            e.out = out;
+            e.out0 = out;
+            e.sigma = sigma;
+            e.hist = hist;
+            e.f = f;
+            e.j = j;
+            e.x = pts.x[p] + dx;
+            e.dfit = dfit;
+            e.d33 = d33;
+            e.qv = qv;
+            e.geo = geo;
+            Ok(())
         };
-        // Every point's, written in place into one vector (a point's record is about 1 kB; moving
-        // rayon's collected chunks into one took a seventh of a residual's time on footing_dp).
+        // Every point's, written in place into one vector (moving rayon's collected chunks into
+        // one took a seventh of a residual's time on footing_dp).
         let eval_all = |jstar: &[f64]| -> Result<Vec<PointEval>, Failure> {
             let mut evals = vec![PointEval::default(); np];
-            for_each_point(&mut evals, |p, e| eval_one(p, jstar).map(|v| *e = v))?;
+            for_each_point(&mut evals, |p, e| eval_into(p, jstar, e))?;
             Ok(evals)
         };
         let mut evals = eval_all(&jstar)?;
@@ -1457,7 +1455,7 @@ impl Model {
                 patch_jstar(&jp, &mut jstar, &mut cpt);
                 for_each_point(&mut evals, |p, e| {
                     if redo[p] {
-                        *e = eval_one(p, &jstar)?;
+                        eval_into(p, &jstar, e)?;
                     }
                     Ok(())
                 })?;
