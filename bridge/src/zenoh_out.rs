@@ -107,18 +107,25 @@ pub fn stop_runtimes() -> Result<usize, BridgeError> {
     unsafe { std::ptr::write(writable(pool).cast::<Cells>(), cells) };
     let n = runtimes.len();
     let names: Vec<String> = initialised.iter().map(ZRuntime::to_string).collect();
+    let start = Instant::now();
     for rt in runtimes {
-        // Joins the worker and blocking threads (the workers run on the blocking pool) as soon
-        // as their tasks have stopped; on a loaded machine that can take seconds. Past the bound
-        // tokio detaches what still runs, and the check below says so.
+        // Waits for the worker and blocking threads (the workers run on the blocking pool) to
+        // finish their tasks; on a loaded machine that can take seconds. Past the bound tokio
+        // detaches what still runs, and the check below says so.
         rt.shutdown_timeout(SHUTDOWN_BOUND);
     }
-    let left = runtime_threads(&names);
+    // A thread reports itself done to tokio just before it returns, so it may still be listed
+    // for a moment after the shutdown came back: poll until it has gone or the bound has passed.
+    let mut left = runtime_threads(&names);
+    while !left.is_empty() && start.elapsed() < SHUTDOWN_BOUND {
+        std::thread::sleep(Duration::from_millis(10));
+        left = runtime_threads(&names);
+    }
     if !left.is_empty() {
         return Err(BridgeError::Zenoh(format!(
-            "{} Zenoh runtime thread(s) still running {} s after the shutdown began: {}",
+            "{} Zenoh runtime thread(s) still running {:.1} s after the shutdown began: {}",
             left.len(),
-            SHUTDOWN_BOUND.as_secs(),
+            start.elapsed().as_secs_f64(),
             left.join(", ")
         )));
     }
