@@ -390,9 +390,7 @@ impl CoSim {
                 }
                 Self::impose(&f, m, u);
             };
-            // On a worker of rayon's pool, as `Simulation::run_while` does (see there).
-            let model = &mut st.model;
-            match rayon::scope(|_| model.advance_quasi_static(t_target, set)) {
+            match st.model.advance_quasi_static(t_target, set) {
                 Ok(rep) => {
                     st.substeps = rep.sub_increments as u64;
                     st.model.time = t_target;
@@ -423,8 +421,7 @@ impl CoSim {
                 u[i] = u0[i] + (u1[i] - u0[i]) * ((t_end - t0) / span);
             }
             Self::impose(f, &mut st.model, u);
-            let model = &mut st.model;
-            if let Err(e) = rayon::scope(|_| model.step_dt(dt)) {
+            if let Err(e) = st.model.step_dt(dt) {
                 st.failed = Some(e.to_string());
                 return Err(e.into());
             }

@@ -1382,14 +1382,23 @@ impl Model {
     pub fn step(&mut self) -> Result<StepReport, StepError> {
         let dt_stable = self.stable_dt();
         let dt = self.settings.dt_fixed.unwrap_or(dt_stable);
-        self.step_with(dt, dt_stable)
+        self.step_on_pool(dt, dt_stable)
     }
 
     /// Advance by one explicit step of the given size \[s\] (at most the stable step, for callers
     /// that sub-cycle to reach an exact time).
     pub fn step_dt(&mut self, dt: f64) -> Result<StepReport, StepError> {
         let dt_stable = self.stable_dt();
-        self.step_with(dt, dt_stable)
+        self.step_on_pool(dt, dt_stable)
+    }
+
+    /// The step on a worker of rayon's pool: `rayon::scope` called from outside the pool injects
+    /// its closure there and waits (from a worker it runs in place), so the step's parallel loops
+    /// start from a worker, not each by a hand-over from the calling thread and a wait for it.
+    /// footing_vm at 40 divisions on 2 threads: 10.8 against 11.8 s (ten alternated runs, nine
+    /// faster); footing_dp at 64, quasi-static: 12.7 against 13.6 s (three). Same bits.
+    fn step_on_pool(&mut self, dt: f64, dt_stable: f64) -> Result<StepReport, StepError> {
+        rayon::scope(|_| self.step_with(dt, dt_stable))
     }
 
     fn step_with(&mut self, dt: f64, dt_stable: f64) -> Result<StepReport, StepError> {

@@ -412,8 +412,17 @@ struct Failure {
 impl Model {
     /// Quasi-static advance to `t1` \[s\]: one increment, cut in halves where Newton fails.
     /// `set_load(model, t)` sets the loads of the time `t` before every attempt (a co-simulation
-    /// sets its input there; a scene run's laws need nothing).
+    /// sets its input there; a scene run's laws need nothing). Runs on a worker of rayon's pool,
+    /// as an explicit step does ([`Model::step`]).
     pub fn advance_quasi_static(
+        &mut self,
+        t1: f64,
+        set_load: impl FnMut(&mut Model, f64) + Send,
+    ) -> Result<IncrementReport, StepError> {
+        rayon::scope(|_| self.advance_quasi_static_here(t1, set_load))
+    }
+
+    fn advance_quasi_static_here(
         &mut self,
         t1: f64,
         mut set_load: impl FnMut(&mut Model, f64),

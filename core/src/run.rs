@@ -132,22 +132,17 @@ impl Simulation {
             if self.model.step >= self.scene.solver.max_steps {
                 break Err(RunError::MaxSteps(self.scene.solver.max_steps));
             }
-            // Each step (or increment) runs on a worker of rayon's pool (`rayon::scope` from
-            // outside the pool injects its closure there and waits): its parallel loops then
-            // start from a worker, not each by a hand-over from this thread and a wait for it.
-            // footing_vm at 40 divisions on 2 threads: 10.8 against 11.8 s (ten alternated runs,
-            // nine faster); footing_dp at 64, quasi-static: 12.7 against 13.6 s (three). Same bits.
             let model = &mut self.model;
             if quasi_static {
                 let k = ((model.time / end * n_inc as f64).round() as u64 + 1).min(n_inc as u64);
                 let t1 = increment_end(end, n_inc, k);
-                if let Err(e) = rayon::scope(|_| model.advance_quasi_static(t1, |_, _| {})) {
+                if let Err(e) = model.advance_quasi_static(t1, |_, _| {}) {
                     break Err(e.into());
                 }
             } else {
                 let dt_stable = model.stable_dt();
                 let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - model.time);
-                if let Err(e) = rayon::scope(|_| model.step_dt(dt)) {
+                if let Err(e) = model.step_dt(dt) {
                     break Err(e.into());
                 }
             }
