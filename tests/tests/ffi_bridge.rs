@@ -61,14 +61,12 @@ fn bridged_library(dir: &Path) -> PathBuf {
         })
         .collect();
     let t = std::time::Instant::now();
-    // With otm-fmu beside it (which adds no dependency of its own to the C library), so that
-    // the build resolves the shared dependencies' features as package-fmu's bridged build does
-    // and the two share one build of Rerun's and Zenoh's stacks (`-p otm-ffi` alone resolves
-    // them differently: another 7 to 13 min cold on 2 cores). package-fmu relinks the FMU's
-    // library before it packs it, whichever build last wrote it.
-    let st = otm_tests::cargo()
-        .args(["build", "--release", "-p", "otm-ffi", "-p", "otm-fmu", "--lib", "--features"])
-        .arg("otm-ffi/bridge,otm-fmu/bridge")
+    // As the workspace's tests are built (`otm_tests::workspace_build`: why), with the FMU's
+    // bridge too, as package-fmu's bridged build has it, so that the three share one build of
+    // Rerun's and Zenoh's stacks. package-fmu relinks the FMU's library before it packs it,
+    // whichever build last wrote it.
+    let st = otm_tests::workspace_build()
+        .args(["--features", "otm-ffi/bridge,otm-fmu/bridge"])
         .env("CARGO_TARGET_DIR", &target)
         .current_dir(ROOT)
         .status()

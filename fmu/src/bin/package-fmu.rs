@@ -9,7 +9,11 @@
 //! place, so that a failed run never leaves a half-written FMU.
 //!
 //! Builds the shared library (`cargo build --release -p otm-fmu --lib --features bridge`, with the
-//! cargo that runs this program; with `--lean` without the bridge), generates
+//! cargo that runs this program; with `--lean` without the bridge; with `--workspace-build` as
+//! `cargo build --release --workspace --lib --examples [--features otm-fmu/bridge]`, the feature
+//! resolution of `cargo test --workspace --release`, which the tests use so that the library
+//! shares the test build's dependencies instead of compiling Rerun's and Zenoh's stacks again),
+//! generates
 //! `modelDescription.xml` and `documentation/index.html` from the variable table, and zips them
 //! with `binaries/linux64/otm_footing.so` and every scene of `examples/scenes/` under
 //! `resources/`. The FMU lands in `<cargo target dir>/fmu/otm_footing.fmu` (the lean one in
@@ -45,12 +49,14 @@ fn run() -> Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let mut out: Option<PathBuf> = None;
     let mut lean = false;
+    let mut workspace_build = false;
     let mut versions: Vec<u8> = vec![2, 3];
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
             "--out" => out = Some(PathBuf::from(it.next().ok_or("--out needs a path")?)),
             "--lean" => lean = true,
+            "--workspace-build" => workspace_build = true,
             "--fmi" => {
                 versions = match it.next().map(String::as_str) {
                     Some("2") => vec![2],
@@ -61,9 +67,10 @@ fn run() -> Result<()> {
             }
             "-h" | "--help" => {
                 println!(
-                    "package-fmu [--lean] [--fmi 2|3|both] [--out PATH]: build {MODEL_IDENTIFIER}.fmu (FMI 2.0) and \
-                     {MODEL_IDENTIFIER}_fmi3.fmu (FMI 3.0) with the bridge (Zenoh, MCAP, Rerun, VTK outputs), or with \
-                     --lean without it"
+                    "package-fmu [--lean] [--fmi 2|3|both] [--out PATH] [--workspace-build]: build \
+                     {MODEL_IDENTIFIER}.fmu (FMI 2.0) and {MODEL_IDENTIFIER}_fmi3.fmu (FMI 3.0) with the bridge (Zenoh, \
+                     MCAP, Rerun, VTK outputs), or with --lean without it; --workspace-build builds the library with \
+                     every library and example of the workspace (the features of a workspace test build)"
                 );
                 return Ok(());
             }
@@ -76,9 +83,13 @@ fn run() -> Result<()> {
     let profile_dir = exe.parent().ok_or("package-fmu has no folder")?.to_path_buf();
     let target_dir = profile_dir.parent().ok_or("the profile folder has no parent")?.to_path_buf();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut args = vec!["build", "--release", "-p", "otm-fmu", "--lib"];
+    let mut args = if workspace_build {
+        vec!["build", "--release", "--workspace", "--lib", "--examples"]
+    } else {
+        vec!["build", "--release", "-p", "otm-fmu", "--lib"]
+    };
     if !lean {
-        args.extend(["--features", "bridge"]);
+        args.extend(["--features", if workspace_build { "otm-fmu/bridge" } else { "bridge" }]);
     }
     let lock_dir = target_dir.join("fmu");
     ctx(std::fs::create_dir_all(&lock_dir), &format!("creating {}", lock_dir.display()))?;

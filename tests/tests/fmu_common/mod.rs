@@ -61,12 +61,22 @@ fn package(lean: bool) -> PathBuf {
         return out;
     }
     let t = std::time::Instant::now();
-    let mut c = otm_tests::cargo();
-    c.args(["run", "--release", "-p", "otm-fmu", "--bin", "package-fmu", "--", "--out"]).arg(&out);
+    // package-fmu and the library it packs, built as the workspace's tests are
+    // (`otm_tests::workspace_build`: why).
+    let st = otm_tests::workspace_build()
+        .args(["--bin", "package-fmu"])
+        .env("CARGO_TARGET_DIR", target_dir())
+        .current_dir(ROOT)
+        .status()
+        .expect("run cargo");
+    assert!(st.success(), "building package-fmu failed: {st}");
+    // (package-fmu leaves cargo's variables of this test out of its own build.)
+    let mut c = std::process::Command::new(target_dir().join("release/package-fmu"));
+    c.args(["--workspace-build", "--out"]).arg(&out);
     if lean {
         c.arg("--lean");
     }
-    let st = c.env("CARGO_TARGET_DIR", target_dir()).current_dir(ROOT).status().expect("run cargo");
+    let st = c.env("CARGO_TARGET_DIR", target_dir()).current_dir(ROOT).status().expect("run package-fmu");
     assert!(st.success(), "package-fmu failed: {st}");
     eprintln!("packaged {} in {:.1} s", out.display(), t.elapsed().as_secs_f64());
     out
