@@ -132,17 +132,16 @@ impl Simulation {
             if self.model.step >= self.scene.solver.max_steps {
                 break Err(RunError::MaxSteps(self.scene.solver.max_steps));
             }
-            let model = &mut self.model;
             if quasi_static {
-                let k = ((model.time / end * n_inc as f64).round() as u64 + 1).min(n_inc as u64);
+                let k = ((self.model.time / end * n_inc as f64).round() as u64 + 1).min(n_inc as u64);
                 let t1 = increment_end(end, n_inc, k);
-                if let Err(e) = model.advance_quasi_static(t1, |_, _| {}) {
+                if let Err(e) = self.model.advance_quasi_static(t1, |_, _| {}) {
                     break Err(e.into());
                 }
             } else {
-                let dt_stable = model.stable_dt();
-                let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - model.time);
-                if let Err(e) = model.step_dt(dt) {
+                let dt_stable = self.model.stable_dt();
+                let dt = self.scene.solver.dt.unwrap_or(dt_stable).min(end - self.model.time);
+                if let Err(e) = self.model.step_dt(dt) {
                     break Err(e.into());
                 }
             }

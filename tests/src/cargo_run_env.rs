@@ -19,3 +19,13 @@ pub fn is_cargo_run_env(name: &str) -> bool {
                 | "OUT_DIR"
         )
 }
+
+/// The `cargo` arguments of a build that resolves the dependencies' features as the `cargo test
+/// --workspace --release` that runs the tests does: every member, and a dev target (the examples),
+/// so that the dev-dependencies' features are in, and the build reuses the test build's
+/// dependencies. A build of fewer packages or of no dev target resolves shared dependencies (libc,
+/// log, regex-syntax, typenum, getrandom, ...) with fewer features, and cargo then compiles
+/// everything above them again, Rerun's and Zenoh's stacks included: about 20 min cold on 2 cores.
+///
+/// One source for `otm_tests::workspace_build` and `package-fmu --workspace-build`.
+pub const WORKSPACE_BUILD: [&str; 5] = ["build", "--release", "--workspace", "--lib", "--examples"];

@@ -23,16 +23,10 @@ pub fn cargo() -> Command {
     c
 }
 
-/// `cargo build --release --workspace --lib --examples` (with [`cargo`]'s environment), to which a
-/// test adds `--features` and targets: a build that resolves the dependencies' features as the
-/// `cargo test --workspace --release` that runs the tests does (every member, and a dev target, the
-/// examples, so that the dev-dependencies' features are in), so that it reuses that build's
-/// dependencies. A build of fewer packages or of no dev target resolves shared dependencies (libc,
-/// log, regex-syntax, typenum, getrandom, ...) with fewer features, and cargo then compiles
-/// everything above them again, Rerun's and Zenoh's stacks included: about 20 min cold on 2 cores.
+/// A [`cargo`] with [`WORKSPACE_BUILD`]'s arguments, to which a test adds `--features` and targets.
 pub fn workspace_build() -> Command {
     let mut c = cargo();
-    c.args(["build", "--release", "--workspace", "--lib", "--examples"]);
+    c.args(WORKSPACE_BUILD);
     c
 }
 

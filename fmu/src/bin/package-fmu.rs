@@ -83,11 +83,8 @@ fn run() -> Result<()> {
     let profile_dir = exe.parent().ok_or("package-fmu has no folder")?.to_path_buf();
     let target_dir = profile_dir.parent().ok_or("the profile folder has no parent")?.to_path_buf();
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let mut args = if workspace_build {
-        vec!["build", "--release", "--workspace", "--lib", "--examples"]
-    } else {
-        vec!["build", "--release", "-p", "otm-fmu", "--lib"]
-    };
+    let mut args =
+        if workspace_build { WORKSPACE_BUILD.to_vec() } else { vec!["build", "--release", "-p", "otm-fmu", "--lib"] };
     if !lean {
         args.extend(["--features", if workspace_build { "otm-fmu/bridge" } else { "bridge" }]);
     }
